@@ -1,0 +1,3 @@
+"""clothstrata: exact topological states of a cloth from a few distinctive points."""
+
+__version__ = "0.1.0"

@@ -1,0 +1,1 @@
+"""Pure mathematics of clothstrata: no web, no storage (numpy, networkx, stdlib only)."""

@@ -1,0 +1,43 @@
+"""The one exception hierarchy of the core; the edges (store, API, CLI) map it to their errors."""
+
+__all__ = [
+    "ClothstrataError",
+    "InvalidInput",
+    "InvalidSigns",
+    "CoincidentPoints",
+    "WitnessError",
+    "NotRealisable",
+]
+
+
+class ClothstrataError(Exception):
+    """Base class of every error the core raises on purpose."""
+
+
+class InvalidInput(ClothstrataError, ValueError):
+    """Input of the wrong shape, type or range."""
+
+
+class InvalidSigns(InvalidInput):
+    """A sign string that is malformed (wrong alphabet or a length that is no C(n,3))."""
+
+
+class CoincidentPoints(InvalidInput):
+    """Two or more points of a configuration coincide; ``pairs`` lists them (1-based)."""
+
+    def __init__(self, message: str, pairs: list[tuple[int, int]]):
+        super().__init__(message)
+        self.pairs = pairs
+
+
+class NotRealisable(InvalidInput):
+    """A well-formed sign vector that no point configuration has; ``subset`` names the points."""
+
+    def __init__(self, message: str, subset: tuple[int, ...], relation: str):
+        super().__init__(message)
+        self.subset = subset
+        self.relation = relation
+
+
+class WitnessError(ClothstrataError):
+    """A stored or computed witness does not re-check with exact arithmetic."""
