@@ -1,0 +1,175 @@
+"""Witnesses: integer configurations that prove a stratum or a wall exists, and their re-check.
+
+A stratum's witness realises exactly its sign vector; a wall's witness (an adjacency between two
+strata differing in the sign of triple t) has exactly t collinear and every other sign as in
+both strata, so pushing one point of t off the line either way lands in each stratum.
+
+Searching is done once per S_n-orbit: relabelling a witness of an orbit's representative by
+the group element that carries it to a stratum (``service.core.states.orbit_labels``) gives
+that stratum's witness, and likewise for walls. Representatives are found by sampling random
+integer configurations; walls of a representative by sliding one point of the triple along the
+line through the other two, trying one position in every interval that the lines through the
+remaining pairs cut on it (exhaustive for the other points held fixed), over many realisations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import combinations
+from math import gcd
+
+import numpy as np
+
+from .errors import WitnessError
+from .orientation import integer_signs
+from .signs import decode_many, encode_many, triples
+
+__all__ = [
+    "WitnessPool",
+    "sample_representatives",
+    "find_wall",
+    "middle_point",
+    "check_strata",
+    "check_walls",
+    "COORD_LIMIT",
+]
+
+#: every stored coordinate satisfies |x| < COORD_LIMIT
+COORD_LIMIT = 2**31
+_SAMPLE_RANGE = 64
+_DENOM = 1 << 12
+_LAMBDA_CLIP = 64.0
+
+
+@dataclass
+class WitnessPool:
+    """Realisations of each orbit representative, in the representative's own labelling."""
+
+    n: int
+    reps: np.ndarray  # indices of representatives into codes
+    pool: dict[int, np.ndarray]  # rep index -> (K, n, 2) int64
+
+
+def _reduce(w: np.ndarray) -> np.ndarray:
+    """Divide a configuration by the gcd of its coordinates (signs are unchanged)."""
+    g = 0
+    for v in np.abs(w).reshape(-1).tolist():
+        g = gcd(g, int(v))
+    return w // g if g > 1 else w
+
+
+def sample_representatives(
+    codes: np.ndarray, n: int, rep: np.ndarray, perm: np.ndarray, seed: int = 0,
+    pool_size: int = 48, batch: int = 20000, max_rounds: int = 200, progress=None,
+) -> WitnessPool:
+    """Sample random integer configurations until every orbit has ``pool_size`` realisations
+    (at least one after ``max_rounds``; WitnessError if some orbit is never hit)."""
+    rng = np.random.default_rng(seed)
+    reps = np.unique(rep)
+    got: dict[int, list[np.ndarray]] = {int(r): [] for r in reps}
+    inv = np.argsort(perm, axis=1)  # inverse permutations
+    for rnd in range(max_rounds):
+        P = rng.integers(-_SAMPLE_RANGE, _SAMPLE_RANGE + 1, size=(batch, n, 2), dtype=np.int64)
+        s = integer_signs(P)
+        ok = (s != 0).all(axis=1)
+        P, s = P[ok], s[ok]
+        idx = np.searchsorted(codes, encode_many(s))
+        r = rep[idx]
+        for o in np.unique(r).tolist():
+            need = pool_size - len(got[o])
+            if need <= 0:
+                continue
+            hits = np.nonzero(r == o)[0][:need]
+            for h in hits.tolist():
+                # codes[idx] = act(perm, rep)  =>  P[inv] realises the representative
+                got[o].append(P[h][inv[idx[h]]])
+        done = sum(min(len(v), pool_size) for v in got.values())
+        if progress:
+            progress("sample strata", done, pool_size * len(got))
+        if all(len(v) >= pool_size for v in got.values()):
+            break
+    missing = [o for o, v in got.items() if not v]
+    if missing:
+        raise WitnessError(f"n={n}: no witness found for orbit representatives {missing}")
+    return WitnessPool(n, reps, {o: np.stack(v) for o, v in got.items()})
+
+
+def find_wall(realisations: np.ndarray, target: np.ndarray, pos: int, n: int) -> np.ndarray | None:
+    """An integer configuration with exactly ``target`` signs (0 at ``pos``), or None.
+
+    ``realisations`` (K, n, 2) all realise ``target`` with the zero replaced by either sign.
+    """
+    t = triples(n)[pos]
+    Q = realisations.astype(np.int64)
+    K = Q.shape[0]
+    for m in t:
+        u, w = [x for x in t if x != m]
+        pairs = [(x, y) for x, y in combinations(range(n), 2) if m not in (x, y)]
+        Pu, Pw = Q[:, u].astype(np.float64), Q[:, w].astype(np.float64)
+        lam = []
+        for x, y in pairs:
+            Px, Py = Q[:, x].astype(np.float64), Q[:, y].astype(np.float64)
+            d0 = (Py[:, 0] - Px[:, 0]) * (Pu[:, 1] - Px[:, 1]) - (Py[:, 1] - Px[:, 1]) * (Pu[:, 0] - Px[:, 0])
+            d1 = (Py[:, 0] - Px[:, 0]) * (Pw[:, 1] - Px[:, 1]) - (Py[:, 1] - Px[:, 1]) * (Pw[:, 0] - Px[:, 0])
+            with np.errstate(divide="ignore", invalid="ignore"):
+                lam.append(np.where(d0 != d1, d0 / (d0 - d1), np.nan))
+        br = np.sort(np.clip(np.stack(lam, axis=1), -_LAMBDA_CLIP, _LAMBDA_CLIP), axis=1)
+        br = np.where(np.isnan(br), _LAMBDA_CLIP, br)
+        lo = np.concatenate([br[:, :1] - 2.0, br], axis=1)  # open intervals (lo, hi)
+        hi = np.concatenate([br, br[:, -1:] + 2.0], axis=1)  # (K, C)
+        mids = (lo + hi) / 2.0
+        # the simplest dyadic position inside each interval keeps the witness small
+        L = np.rint(mids * _DENOM).astype(np.int64)
+        for d in (1, 2, 4, 8, 16, 64, 256, 1024):
+            Ld = np.rint(mids * d)
+            inside = (Ld / d > lo) & (Ld / d < hi)
+            L = np.where(inside & (L % (_DENOM // d) != 0), (Ld * (_DENOM // d)).astype(np.int64), L)
+        C = L.shape[1]
+        cand = np.repeat(Q[:, None] * _DENOM, C, axis=1)  # (K, C, n, 2)
+        cand[:, :, m] = Q[:, None, u] * _DENOM + L[..., None] * (Q[:, None, w] - Q[:, None, u])
+        cand = cand.reshape(K * C, n, 2)
+        hit = np.nonzero((integer_signs(cand) == target).all(axis=1))[0]
+        if len(hit):
+            return _reduce(cand[hit[0]])
+    return None
+
+
+def middle_point(witness: np.ndarray, triple: tuple[int, int, int]) -> int:
+    """The point of a collinear triple lying between the other two (exact, integers)."""
+    pts = [witness[i].astype(object) for i in triple]
+    axis = 0 if len({int(p[0]) for p in pts}) > 1 else 1
+    order = sorted(range(3), key=lambda x: int(pts[x][axis]))
+    return triple[order[1]]
+
+
+def check_strata(codes: np.ndarray, witnesses: np.ndarray, n: int) -> None:
+    """WitnessError unless every witness realises exactly its stratum (exact integers)."""
+    _check_range(witnesses)
+    bad = np.nonzero(~(integer_signs(witnesses) == decode_many(codes, n)).all(axis=1))[0]
+    if len(bad):
+        raise WitnessError(f"n={n}: {len(bad)} stratum witnesses do not re-check, e.g. code {int(codes[bad[0]])}")
+
+
+def check_walls(codes, a, b, pos, middle, walls: np.ndarray, n: int) -> None:
+    """WitnessError unless every wall witness has exactly the crossed triple collinear, every
+    other sign as in both strata, the strata differ only there, and the middle point is right."""
+    _check_range(walls)
+    sa, sb = decode_many(codes[a], n), decode_many(codes[b], n)
+    rows = np.arange(len(a))
+    differ = sa != sb
+    only_pos = differ[rows, pos].all() and differ.sum(axis=1).max(initial=1) == 1
+    expect = sa.copy()
+    expect[rows, pos] = 0
+    ok = (integer_signs(walls) == expect).all(axis=1)
+    if not only_pos or not ok.all():
+        k = int(np.nonzero(~ok)[0][0]) if not ok.all() else 0
+        raise WitnessError(f"n={n}: wall witness {k} does not re-check")
+    T = triples(n)
+    for e in range(len(a)):
+        if middle_point(walls[e], T[int(pos[e])]) != int(middle[e]):
+            raise WitnessError(f"n={n}: wall {e}: stored middle point is wrong")
+
+
+def _check_range(w: np.ndarray) -> None:
+    if w.size and int(np.abs(w).max()) >= COORD_LIMIT:
+        raise WitnessError("a witness coordinate is out of range (|x| >= 2**31)")
