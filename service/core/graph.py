@@ -1,0 +1,499 @@
+"""Navigating a stratification: lookups, neighbours, shortest transitions and state graphs.
+
+An :class:`Atlas` wraps one :class:`~service.core.model.Stratification` and answers the questions
+a robot asks of it: which stratum has this code, what is adjacent to it (through which wall, with
+which point ending up between the other two, and the wall's witness), and what is the shortest
+sequence of wall crossings to a target stratum, to the nearest member of a state, or between
+states of a kind on the quotient graph. Everything here is 0-based and works on integer codes;
+the edges (``service.ops``, the API) turn codes into ``+``/``-`` strings and add 1 to labels.
+
+The shortest transition over strata is A* with the Hamming distance to the target set as the
+heuristic. Every wall crossing flips exactly one sign, so that distance changes by at most one
+per step: the heuristic is consistent and the first path popped at a target is a shortest one.
+
+>>> from service.core.model import Stratification
+>>> import numpy as np
+>>> strat = Stratification(
+...     n=3, mode="exact", codes=np.array([0, 1]), witnesses=np.array([[[0, 0], [1, 0], [0, 1]],
+...     [[0, 0], [0, 1], [1, 0]]]), edge_a=np.array([0]), edge_b=np.array([1]),
+...     edge_triple=np.array([0]), edge_middle=np.array([1]),
+...     edge_witness=np.array([[[0, 0], [1, 1], [2, 2]]]), states={"sn": np.array([0, 0])})
+>>> atlas = Atlas(strat)
+>>> [(nb.index, nb.alignment) for nb in atlas.neighbors(0)]
+[(1, '1-2-3')]
+>>> atlas.shortest_path(0, [1]).steps
+[(0, -1), (1, 0)]
+"""
+
+from __future__ import annotations
+
+import heapq
+from collections import deque
+from dataclasses import dataclass
+from functools import cached_property
+from itertools import combinations
+
+import networkx as nx
+import numpy as np
+
+from .errors import ClothstrataError, InvalidInput
+from .model import Stratification
+from .signs import decode, decode_many, n_triples, to_string, triple_index, triples
+from .states import state_graph
+
+__all__ = [
+    "Atlas",
+    "Neighbor",
+    "Path",
+    "NoPath",
+    "NotAStratum",
+    "alignment",
+    "internal_mask",
+]
+
+
+class NotAStratum(ClothstrataError, LookupError):
+    """A code (or state label) that the stratification does not hold."""
+
+
+class NoPath(ClothstrataError):
+    """No sequence of allowed wall crossings joins the source to the target; ``reason`` says why."""
+
+    def __init__(self, message: str, reason: str, reachable: int):
+        super().__init__(message)
+        self.reason = reason
+        self.reachable = reachable
+
+
+def alignment(triple: tuple[int, int, int], middle: int) -> str:
+    """The alignment ``i-j-k`` (1-based, j the middle point, i < k) of a wall.
+
+    >>> alignment((0, 2, 4), 4)
+    '1-5-3'
+    """
+    if middle not in triple:
+        raise InvalidInput(f"the middle point {middle} is not in the triple {triple}")
+    i, k = sorted(p for p in triple if p != middle)
+    return f"{i + 1}-{middle + 1}-{k + 1}"
+
+
+def internal_mask(codes: np.ndarray, n: int) -> np.ndarray:
+    """(S,) bool: strata in which some point lies inside the triangle of three others.
+
+    A 4-point sign pattern with an odd number of ``-`` is internal (section 3); a stratum is
+    internal when one of its 4-point subsets is, i.e. when its points are not in convex position.
+
+    >>> internal_mask(np.array([0b0000, 0b0010, 0b1111]), 4).tolist()
+    [False, True, False]
+    """
+    codes = np.asarray(codes, dtype=np.int64)
+    if n < 4:
+        return np.zeros(codes.shape, dtype=bool)
+    minus = (decode_many(codes, n) < 0).astype(np.int8)
+    pos = triple_index(n)
+    quads = np.array(
+        [[pos[t] for t in combinations(q, 3)] for q in combinations(range(n), 4)], dtype=np.intp
+    )
+    return (minus[:, quads].sum(axis=2) % 2 == 1).any(axis=1)
+
+
+@dataclass(frozen=True)
+class Neighbor:
+    """One adjacency seen from a stratum: the other stratum and the wall between them."""
+
+    index: int
+    edge: int
+    triple: tuple[int, int, int]
+    middle: int
+    witness: np.ndarray
+
+    @property
+    def alignment(self) -> str:
+        return alignment(self.triple, self.middle)
+
+
+@dataclass(frozen=True)
+class Path:
+    """A shortest transition: ``steps`` are (node, edge) pairs, edge -1 for the start.
+
+    Over strata a node is a stratum index and an edge an index into the stratification's edges.
+    Over a state kind a node is a state index (into :meth:`Atlas.state_labels`) and the edge is
+    the lowest-numbered allowed stratum adjacency that realises the step.
+    """
+
+    steps: list[tuple[int, int]]
+    expanded: int
+
+    @property
+    def length(self) -> int:
+        return len(self.steps) - 1
+
+
+class Atlas:
+    """Lookups and graph searches over one stratification (built once, then read-only)."""
+
+    def __init__(self, strat: Stratification):
+        self.strat = strat
+        self.n = strat.n
+        codes = np.asarray(strat.codes, dtype=np.int64)
+        if codes.size > 1 and not (np.diff(codes) > 0).all():
+            raise InvalidInput("stratification codes must be strictly ascending")
+        self.codes = codes
+        self._triples = np.asarray(triples(self.n), dtype=np.int64).reshape(-1, 3)
+        ea = np.asarray(strat.edge_a, dtype=np.int64)
+        eb = np.asarray(strat.edge_b, dtype=np.int64)
+        src = np.concatenate([ea, eb])
+        dst = np.concatenate([eb, ea])
+        eid = np.concatenate([np.arange(ea.size), np.arange(ea.size)])
+        order = np.lexsort((dst, src))
+        self._indptr = np.concatenate([[0], np.cumsum(np.bincount(src, minlength=codes.size))])
+        self._nbr = dst[order]
+        self._nbr_edge = eid[order]
+        # plain Python lists for the search loops
+        bounds = self._indptr.tolist()
+        nbr, nbr_edge = self._nbr.tolist(), self._nbr_edge.tolist()
+        self._adj = [
+            list(zip(nbr[bounds[s] : bounds[s + 1]], nbr_edge[bounds[s] : bounds[s + 1]]))
+            for s in range(codes.size)
+        ]
+        self._code_list = codes.tolist()
+        self._edge_points = self._triples[np.asarray(strat.edge_triple, dtype=np.int64)]
+
+    # ---- lookups -------------------------------------------------------------------------
+    @property
+    def n_strata(self) -> int:
+        return int(self.codes.size)
+
+    def index_of(self, code: int) -> int:
+        """Index of a stratum code; :class:`NotAStratum` when the stratification lacks it."""
+        i = self.strat.index_of(int(code))
+        if i < 0:
+            raise NotAStratum(f"{to_string(decode(int(code), self.n))} is not a stratum of n={self.n}")
+        return i
+
+    def indices_of(self, codes: np.ndarray) -> np.ndarray:
+        """Vectorised lookup: index of each code, -1 where it is not a stratum."""
+        codes = np.asarray(codes, dtype=np.int64)
+        i = np.searchsorted(self.codes, codes)
+        i = np.minimum(i, max(self.n_strata - 1, 0))
+        found = self.codes[i] == codes if self.n_strata else np.zeros(codes.shape, bool)
+        return np.where(found, i, -1)
+
+    def consistent(self, signs: np.ndarray, free: np.ndarray) -> np.ndarray:
+        """Indices of the strata agreeing with ``signs`` on every triple not marked ``free``.
+
+        ``signs`` is an int8 vector (0 allowed where ``free``), ``free`` a bool mask of the walls
+        that may be resolved either way.
+        """
+        s = np.asarray(signs, dtype=np.int8)
+        free = np.asarray(free, dtype=bool)
+        t = n_triples(self.n)
+        if s.shape != (t,) or free.shape != (t,):
+            raise InvalidInput(f"signs and free need shape ({t},)")
+        if ((s == 0) & ~free).any():
+            raise InvalidInput("a zero sign must be marked free")
+        weights = np.int64(1) << np.arange(t - 1, -1, -1, dtype=np.int64)
+        mask = int(weights[~free].sum())
+        want = int(weights[(~free) & (s < 0)].sum())
+        return np.nonzero((self.codes & mask) == want)[0]
+
+    def degree(self, index: int) -> int:
+        return int(self._indptr[index + 1] - self._indptr[index])
+
+    def neighbors(self, index: int) -> list[Neighbor]:
+        """Every stratum adjacent to ``index``, ascending by code, with the wall crossed."""
+        out = []
+        for v, e in self._adj[index]:
+            t = tuple(int(x) for x in self._edge_points[e])
+            out.append(
+                Neighbor(
+                    index=int(v),
+                    edge=int(e),
+                    triple=t,
+                    middle=int(self.strat.edge_middle[e]),
+                    witness=np.asarray(self.strat.edge_witness[e]),
+                )
+            )
+        return out
+
+    def edge_alignment(self, edge: int) -> str:
+        return alignment(
+            tuple(int(x) for x in self._edge_points[edge]), int(self.strat.edge_middle[edge])
+        )
+
+    def edge_triple(self, edge: int) -> tuple[int, int, int]:
+        return tuple(int(x) for x in self._edge_points[edge])
+
+    # ---- masks ---------------------------------------------------------------------------
+    def movable_edges(self, movable) -> np.ndarray:
+        """(E,) bool: edges whose triple contains a point of ``movable`` (0-based points)."""
+        allowed = np.zeros(self.n, dtype=bool)
+        idx = np.asarray(list(movable), dtype=np.int64)
+        if idx.size and (idx.min() < 0 or idx.max() >= self.n):
+            raise InvalidInput(f"movable points must be in 0..{self.n - 1}")
+        allowed[idx] = True
+        return allowed[self._edge_points].any(axis=1)
+
+    @cached_property
+    def internal(self) -> np.ndarray:
+        """(S,) bool: strata whose points are not in convex position."""
+        return internal_mask(self.codes, self.n)
+
+    # ---- states --------------------------------------------------------------------------
+    def kinds(self) -> list[str]:
+        return list(self.strat.states)
+
+    def _labels(self, kind: str) -> np.ndarray:
+        try:
+            return np.asarray(self.strat.states[kind], dtype=np.int64)
+        except KeyError:
+            raise InvalidInput(
+                f"unknown state kind {kind!r} for n={self.n}; kinds: {', '.join(self.strat.states)}"
+            ) from None
+
+    def _state_index(self, kind: str) -> tuple[np.ndarray, np.ndarray]:
+        cache = self.__dict__.setdefault("_state_cache", {})
+        if kind not in cache:
+            labels, inverse = np.unique(self._labels(kind), return_inverse=True)
+            cache[kind] = (labels, inverse.reshape(-1))
+        return cache[kind]
+
+    def state_labels(self, kind: str) -> np.ndarray:
+        """The sorted label codes of every state of ``kind`` (ascending: the stable order)."""
+        return self._state_index(kind)[0]
+
+    def state_of(self, kind: str) -> np.ndarray:
+        """(S,) index into :meth:`state_labels` of each stratum's state."""
+        return self._state_index(kind)[1]
+
+    def state_index(self, kind: str, label: int) -> int:
+        labels = self.state_labels(kind)
+        i = int(np.searchsorted(labels, label))
+        if i >= labels.size or int(labels[i]) != int(label):
+            raise NotAStratum(
+                f"{to_string(decode(int(label), self.n))} is not the label of a {kind} state of n={self.n}"
+            )
+        return i
+
+    def members(self, kind: str, label: int) -> np.ndarray:
+        """Stratum indices of the state of ``kind`` labelled ``label``."""
+        s = self.state_index(kind, label)
+        return np.nonzero(self.state_of(kind) == s)[0]
+
+    def state_sizes(self, kind: str) -> np.ndarray:
+        labels, inverse = self._state_index(kind)
+        return np.bincount(inverse, minlength=labels.size)
+
+    def state_graph(self, kind: str) -> nx.Graph:
+        """The quotient graph of a state kind: label codes as nodes, with ``size``, and edges
+        with ``weight`` = number of stratum adjacencies between the two states; self-loops where
+        two adjacent strata share a state."""
+        nodes, sizes, edges = state_graph(self._labels(kind), self.strat.edge_a, self.strat.edge_b)
+        g = nx.Graph(n=self.n, kind=kind)
+        for code, size in zip(nodes.tolist(), sizes.tolist()):
+            g.add_node(code, size=size)
+        for a, b, count in edges:
+            g.add_edge(a, b, weight=count)
+        return g
+
+    def state_graph_node_link(self, kind: str) -> dict:
+        """:meth:`state_graph` as node-link JSON with ``+``/``-`` labels as node ids."""
+        g = self.state_graph(kind)
+        name = {c: to_string(decode(c, self.n)) for c in g.nodes}
+        h = nx.relabel_nodes(g, name)
+        for node in h.nodes:
+            h.nodes[node]["self_loop"] = h.has_edge(node, node)
+        return nx.node_link_data(h, edges="links")
+
+    # ---- shortest transitions ------------------------------------------------------------
+    def shortest_path(
+        self,
+        source: int,
+        targets,
+        *,
+        movable=None,
+        avoid=None,
+        avoid_internal: bool = False,
+    ) -> Path:
+        """A shortest sequence of wall crossings from stratum ``source`` to any of ``targets``.
+
+        ``movable``: 0-based points allowed to move; every crossing's triple must contain one
+        (None: all). ``avoid``: stratum indices the path may not visit; ``avoid_internal``: do
+        not visit strata whose points are not in convex position. Raises :class:`NoPath`.
+        """
+        targets = np.unique(np.asarray(list(targets), dtype=np.int64))
+        blocked = self._blocked(avoid, avoid_internal)
+        self._check_ends(source, targets, blocked, "stratum", "strata")
+        targets = targets[~blocked[targets]]
+        edge_ok = None
+        if movable is not None:
+            edge_ok = self.movable_edges(movable).tolist()
+            self._check_fixed(source, targets, movable)
+        return self._astar(int(source), targets, edge_ok, blocked.tolist(), movable)
+
+    def _blocked(self, avoid, avoid_internal: bool) -> np.ndarray:
+        blocked = np.zeros(self.n_strata, dtype=bool)
+        if avoid is not None:
+            blocked[np.asarray(list(avoid), dtype=np.int64)] = True
+        if avoid_internal:
+            blocked |= self.internal
+        return blocked
+
+    @staticmethod
+    def _check_ends(source, targets, blocked, what, whats):
+        if targets.size == 0:
+            raise NoPath("the target is empty", "empty-target", 0)
+        if blocked[source]:
+            raise NoPath(f"the source {what} is itself avoided", "source-avoided", 0)
+        if blocked[targets].all():
+            raise NoPath(
+                f"every target {what} is avoided" if targets.size > 1 else f"the target {what} is avoided",
+                "target-avoided",
+                0,
+            )
+
+    def _check_fixed(self, source: int, targets: np.ndarray, movable) -> None:
+        """NoPath at once when every target differs from the source on a wall of fixed points."""
+        moving = set(int(p) for p in movable)
+        t = n_triples(self.n)
+        fixed = [
+            p for p, tri in enumerate(self._triples.tolist()) if not moving.intersection(tri)
+        ]
+        if not fixed:
+            return
+        mask = sum(1 << (t - 1 - p) for p in fixed)
+        src = self._code_list[source]
+        differ = [(self._code_list[v] ^ src) & mask for v in targets.tolist()]
+        if all(differ):
+            p = next(q for q in fixed if differ[0] >> (t - 1 - q) & 1)
+            tri = "".join(str(x + 1) for x in self._triples[p])
+            raise NoPath(
+                f"the sign of d{tri} differs between the source and "
+                + ("the target" if len(differ) == 1 else "every target")
+                + f", but none of points {', '.join(tri)} may move",
+                "fixed-wall",
+                0,
+            )
+
+    def _heuristic(self, targets: np.ndarray):
+        codes = self._code_list
+        tcodes = self.codes[targets]
+        if tcodes.size == 1:
+            t = int(tcodes[0])
+            return lambda v: (codes[v] ^ t).bit_count()
+        if tcodes.size <= 16:
+            tl = tcodes.tolist()
+            return lambda v: min((codes[v] ^ t).bit_count() for t in tl)
+        cache: dict[int, int] = {}
+
+        def h(v: int) -> int:
+            r = cache.get(v)
+            if r is None:
+                r = cache[v] = int(np.bitwise_count(tcodes ^ codes[v]).min())
+            return r
+
+        return h
+
+    def _astar(self, source, targets, edge_ok, blocked, movable) -> Path:
+        is_target = set(targets.tolist())
+        h = self._heuristic(targets)
+        adj = self._adj
+        g = {source: 0}
+        parent = {source: (-1, -1)}
+        heap = [(h(source), 0, source)]
+        closed = set()
+        while heap:
+            _, neg_g, u = heapq.heappop(heap)
+            if u in closed:
+                continue
+            if u in is_target:
+                return Path(self._unwind(parent, u), len(closed) + 1)
+            closed.add(u)
+            nv = 1 - neg_g
+            for v, e in adj[u]:
+                if blocked[v] or (edge_ok is not None and not edge_ok[e]):
+                    continue
+                if nv < g.get(v, 1 << 30):
+                    g[v] = nv
+                    parent[v] = (u, e)
+                    heapq.heappush(heap, (nv + h(v), -nv, v))
+        raise NoPath(
+            self._why(len(closed), movable, "strata"), "unreachable", len(closed)
+        )
+
+    @staticmethod
+    def _why(reachable: int, movable, whats: str) -> str:
+        moving = ""
+        if movable is not None:
+            pts = [str(p + 1) for p in sorted(movable)]
+            moving = f" when only point{'s' if len(pts) > 1 else ''} {', '.join(pts)} may move"
+        what = whats if reachable != 1 else {"strata": "stratum", "states": "state"}[whats]
+        return (
+            f"no sequence of allowed wall crossings reaches the target{moving}: "
+            f"the {reachable} {what} reachable from the source {'contain' if reachable != 1 else 'is not'} "
+            + ("none of it" if reachable != 1 else "in it")
+        )
+
+    @staticmethod
+    def _unwind(parent, u) -> list[tuple[int, int]]:
+        steps = []
+        while u != -1:
+            p, e = parent[u]
+            steps.append((u, e))
+            u = p
+        return steps[::-1]
+
+    def shortest_state_path(
+        self,
+        kind: str,
+        source: int,
+        target: int,
+        *,
+        movable=None,
+        avoid=None,
+        avoid_internal: bool = False,
+    ) -> Path:
+        """A shortest path between states of ``kind`` (indices into :meth:`state_labels`) on
+        the quotient graph; each step's edge is the lowest allowed stratum adjacency realising
+        it. ``avoid``: state indices; ``avoid_internal`` drops states whose strata are internal
+        (convex position is invariant under relabelling, so a state is internal or not as a
+        whole). Self-loops are never steps."""
+        labels, of = self._state_index(kind)
+        k = labels.size
+        blocked = np.zeros(k, dtype=bool)
+        if avoid is not None:
+            blocked[np.asarray(list(avoid), dtype=np.int64)] = True
+        if avoid_internal:
+            blocked[of[self.internal]] = True
+        self._check_ends(source, np.asarray([target]), blocked, "state", "states")
+        ea = np.asarray(self.strat.edge_a, dtype=np.int64)
+        eb = np.asarray(self.strat.edge_b, dtype=np.int64)
+        ok = of[ea] != of[eb]
+        if movable is not None:
+            ok &= self.movable_edges(movable)
+        edges = np.nonzero(ok)[0]
+        sa, sb = of[ea[edges]], of[eb[edges]]
+        lo, hi = np.minimum(sa, sb), np.maximum(sa, sb)
+        keys, first = np.unique(lo * k + hi, return_index=True)
+        rep = edges[first]
+        adj: dict[int, list[tuple[int, int]]] = {}
+        for key, e in zip(keys.tolist(), rep.tolist()):
+            a, b = divmod(key, k)
+            adj.setdefault(a, []).append((b, e))
+            adj.setdefault(b, []).append((a, e))
+        parent = {source: (-1, -1)}
+        queue = deque([source])
+        while queue:
+            u = queue.popleft()
+            if u == target:
+                return Path(self._unwind(parent, u), len(parent))
+            for v, e in adj.get(u, ()):
+                if v not in parent and not blocked[v]:
+                    parent[v] = (u, e)
+                    queue.append(v)
+        raise NoPath(self._why(len(parent), movable, "states"), "unreachable", len(parent))
+
+    def edge_endpoints_in(self, edge: int, from_node: int) -> tuple[int, int]:
+        """(from, to) stratum indices of ``edge``, oriented to leave stratum ``from_node``."""
+        a, b = int(self.strat.edge_a[edge]), int(self.strat.edge_b[edge])
+        return (a, b) if a == from_node else (b, a)
