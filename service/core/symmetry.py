@@ -78,9 +78,17 @@ def inverse(g) -> tuple[int, ...]:
 
 @lru_cache(maxsize=None)
 def all_permutations(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """(src, sgn) of every permutation of n points, shapes (n!, C(n,3))."""
-    src, sgn = zip(*(action_table(p) for p in permutations(range(n))))
-    return np.stack(src), np.stack(sgn)
+    """(src, sgn) of every permutation of n points, shapes (n!, C(n,3)), built vectorised."""
+    perms = np.asarray(list(permutations(range(n))), dtype=np.intp)
+    tri = np.asarray(triples(n), dtype=np.intp)
+    img = perms[:, tri]  # (P, T, 3): the relabelled triple
+    a, b, c = img[..., 0], img[..., 1], img[..., 2]
+    inversions = (a > b).astype(np.int8) + (a > c) + (b > c)
+    sgn = (1 - 2 * (inversions % 2)).astype(np.int8)
+    srt = np.sort(img, axis=-1)
+    lookup = np.zeros((n, n, n), dtype=np.intp)
+    lookup[tri[:, 0], tri[:, 1], tri[:, 2]] = np.arange(len(tri))
+    return lookup[srt[..., 0], srt[..., 1], srt[..., 2]], sgn
 
 
 def sn_label_codes(signs: np.ndarray, n: int) -> np.ndarray:
