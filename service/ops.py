@@ -384,15 +384,15 @@ class Service:
         }
 
     def _strata_path(self, atlas: Atlas, path: Path, mov) -> dict:
-        return {
-            "path": [
-                {
-                    "signs": self._signs(atlas.codes[node], atlas.n),
-                    "crossed": None if edge < 0 else self._crossing(atlas, edge, mov),
-                }
-                for node, edge in path.steps
-            ]
-        }
+        steps = []
+        for (prev, _), (node, edge) in zip([(-1, -1)] + path.steps[:-1], path.steps):
+            crossed = None
+            if edge >= 0:
+                crossed = self._crossing(atlas, edge, mov)
+                crossed["from"] = self._signs(atlas.codes[prev], atlas.n)
+                crossed["to"] = self._signs(atlas.codes[node], atlas.n)
+            steps.append({"signs": self._signs(atlas.codes[node], atlas.n), "crossed": crossed})
+        return {"path": steps}
 
     def _state_path(self, atlas: Atlas, kind: str, path: Path, mov) -> dict:
         labels, of = atlas.state_labels(kind), atlas.state_of(kind)

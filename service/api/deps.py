@@ -1,0 +1,82 @@
+"""Dependencies of the routes, as ``Annotated`` aliases: the loaded service and the settings."""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from typing import Annotated
+
+from fastapi import Depends, Request
+
+from ..ops import Service
+from .problems import ProblemError
+from .settings import Settings
+
+__all__ = ["StoreState", "ServiceDep", "SettingsDep", "get_service", "get_settings"]
+
+log = logging.getLogger("clothstrata.api")
+
+
+class StoreState:
+    """What the server holds of the store: the loaded service, or why there is none.
+
+    Loading happens once at start-up (lifespan). While it is unavailable, :meth:`retry` tries
+    again at most every ``settings.store_retry_seconds`` (called by /readyz), so a store built
+    after the server started is picked up without a restart.
+    """
+
+    def __init__(self, settings: Settings, service: Service | None = None):
+        self.settings = settings
+        self.service = service
+        self.reason: str | None = None if service else "not loaded yet"
+        self.kind: str | None = None if service else "missing"
+        self._lock = threading.Lock()
+        self._last_try = float("-inf")
+
+    def load(self) -> None:
+        from ..store.errors import StoreError, StoreUnavailable
+
+        with self._lock:
+            if self.service is not None:
+                return
+            self._last_try = time.monotonic()
+            try:
+                self.service = Service.from_store(self.settings.database_url, self.settings.limits())
+                self.reason = self.kind = None
+                log.info("store loaded: n = %s", self.service.n_values)
+            except StoreUnavailable as exc:
+                self.reason, self.kind = exc.reason, exc.kind
+            except StoreError as exc:
+                self.reason, self.kind = str(exc), "error"
+            except Exception as exc:  # a corrupt file, a driver error: report it, keep serving /readyz
+                log.exception("the store could not be loaded")
+                self.reason, self.kind = f"{type(exc).__name__}: {exc}", "error"
+            if self.service is None:
+                log.warning("store unavailable (%s): %s", self.kind, self.reason)
+
+    def retry(self) -> None:
+        if self.service is None and time.monotonic() - self._last_try >= self.settings.store_retry_seconds:
+            self.load()
+
+    def require(self) -> Service:
+        if self.service is None:
+            raise ProblemError("store-unavailable", f"the store is unavailable: {self.reason}", reason=self.reason, kind=self.kind)
+        return self.service
+
+
+def get_store(request: Request) -> StoreState:
+    return request.app.state.store
+
+
+def get_service(request: Request) -> Service:
+    return request.app.state.store.require()
+
+
+def get_settings(request: Request) -> Settings:
+    return request.app.state.settings
+
+
+ServiceDep = Annotated[Service, Depends(get_service)]
+SettingsDep = Annotated[Settings, Depends(get_settings)]
+StoreDep = Annotated[StoreState, Depends(get_store)]

@@ -1,0 +1,109 @@
+"""The OpenAPI examples of every operation ("Try it out" runs each against the n <= 6 store).
+
+A test sends every example of the schema and expects a 2xx answer.
+"""
+
+from __future__ import annotations
+
+__all__ = ["CLASSIFY", "SIGNS", "TRANSITIONS", "N", "KIND", "MESH", "MESH_DISTANCE"]
+
+
+def _ex(summary: str, value, description: str = "") -> dict:
+    out = {"summary": summary, "value": value}
+    if description:
+        out["description"] = description
+    return out
+
+
+CLASSIFY = {
+    "square": _ex("Four corners of a flat cloth", {"points": [[0, 0], [4, 0], [4, 3], [0, 3]]},
+                  "Counter-clockwise convex position: sigma*, the all-`+` stratum."),
+    "corner_fold": _ex(
+        "Corners and a mid point, 3D, corner 3 folded over the middle",
+        {"points": [[0, 0, 0], [0.6, 0, 0], [0.2, 0.15, 0.02], [0, 0.4, 0], [0.3, 0.2, 0.01]]},
+        "3D points are projected onto the table plane z = 0, seen from above.",
+    ),
+    "near_wall": _ex(
+        "A point 1 mm off the line p1 p2, tolerance 1 cm",
+        {"points": [[0, 0], [4, 0], [4, 3], [0, 3], [2, 0.001]], "tolerance": 0.01},
+        "The triple 1,2,5 is reported degenerate and both strata resolving it are listed.",
+    ),
+    "batch": _ex(
+        "A batch of two configurations",
+        {"configurations": [[[0, 0], [1, 0], [0, 1]], [[0, 0], [0, 1], [1, 0]]]},
+    ),
+    "seven_points": _ex(
+        "Seven points (beyond the store)",
+        {"points": [[0, 0], [6, 0], [7, 4], [3, 7], [-1, 4], [2, 2], [4, 3]]},
+        "Signs, validity and the S_n-state label; no stored stratum exists for n = 7.",
+    ),
+}
+
+SIGNS = {
+    "sigma_star_4": _ex("sigma* for 4 points", "++++"),
+    "internal_4": _ex("p4 inside the triangle p1 p2 p3", "++-+"),
+    "sigma_star_6": _ex("sigma* for 6 points", "++++++++++++++++++++"),
+}
+
+TRANSITIONS = {
+    "flip_over": _ex(
+        "Turn four corners over (counter-clockwise to clockwise)",
+        {"source": {"signs": "++++"}, "target": {"signs": "----"}},
+    ),
+    "grasped_corners": _ex(
+        "Move only the grasped corners 1 and 2 until p5 is in another S_n-state",
+        {
+            "source": {"points": [[0, 0], [4, 0], [4, 3], [0, 3], [2, 1]]},
+            "target": {"state": "+++++++---", "kind": "sn"},
+            "movable": [1, 2],
+        },
+        "The target is the nearest stratum of the state; every crossing moves point 1 or 2.",
+    ),
+    "states_avoiding_internal": _ex(
+        "Over sigma*-states of 5 points, avoiding internal states",
+        {
+            "source": {"signs": "++++++++++"},
+            "target": {"signs": "----------"},
+            "over": "sigma",
+            "avoid_internal": True,
+        },
+    ),
+}
+
+N = {"five": _ex("5 points", 5), "six": _ex("6 points", 6), "four": _ex("4 points", 4)}
+KIND = {
+    "sn": _ex("S_n-states", "sn"),
+    "sigma": _ex("sigma*-states", "sigma"),
+    "gamma_mn_4": _ex("Gamma(4,n)-states", "gamma_mn_4"),
+}
+
+_XS, _YS = (0.0, 0.2, 0.4, 0.6), (0.0, 0.2, 0.4)
+_GRID = [[x, y, 0.0] for y in _YS for x in _XS]  # vertex 4*row + column
+_CORNERS = [0, 3, 11, 8]
+_FOLDED = [list(v) for v in _GRID]
+_FOLDED[11] = [0.3, 0.25, 0.01]  # corner 11 carried over the middle
+
+MESH = {
+    "flat_grid": _ex(
+        "A flat 4x3 cloth",
+        {"vertices": _GRID, "corners": _CORNERS, "kind": "sn"},
+        "Vertices on the border lie on walls (collinear with two corners) and are listed in on_wall.",
+    ),
+    "corner_fold": _ex(
+        "The same cloth with corner 11 folded onto the middle, sigma*-states",
+        {"vertices": _FOLDED, "corners": _CORNERS, "kind": "sigma"},
+    ),
+}
+
+MESH_DISTANCE = {
+    "flat_vs_fold": _ex(
+        "Flat cloth against corner fold",
+        {
+            "meshes": [
+                {"vertices": _GRID, "corners": _CORNERS},
+                {"vertices": _FOLDED, "corners": _CORNERS},
+            ],
+            "kind": "sn",
+        },
+    )
+}

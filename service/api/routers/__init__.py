@@ -1,0 +1,1 @@
+"""One router per concern; each route is thin over :class:`service.ops.Service`."""

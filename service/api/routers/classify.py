@@ -1,0 +1,40 @@
+"""POST /v1/classify: configurations of points -> exact sign vector, stratum and states."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Body
+
+from ..deps import ServiceDep
+from ..examples import CLASSIFY
+from ..problems import responses
+from ..schemas import ClassifyBatch, ClassifyRequest, ClassifyResult
+
+router = APIRouter(prefix="/v1", tags=["classify"])
+
+
+@router.post(
+    "/classify",
+    response_model=ClassifyResult | ClassifyBatch,
+    summary="Classify a configuration of points",
+    description=(
+        "Computes the exact sign of every orientation determinant d_ijk (exact for the float "
+        "values given: a float filter with a proven error bound, exact rational arithmetic where "
+        "it cannot decide). 3D points are projected onto the table plane z = 0 seen from above, "
+        "or onto the plane orthogonal to `normal`.\n\n"
+        "For 3 <= n <= the store's n_max the answer names the stratum and its states. A triple "
+        "within `tolerance` of a wall (or exactly on one) is listed in `degenerate`, and "
+        "`consistent` lists every stored stratum resolving those walls either way; `states` then "
+        "keeps the kinds on which they all agree. Larger n gives the signs, their validity and "
+        "the S_n-state label (n <= 8), and `note` says no stored stratum exists.\n\n"
+        "`configurations` classifies a batch (answer: `results`). Coincident points: 422 naming them. "
+        "Limits: points per configuration and configurations per batch, see /v1/meta (413 beyond)."
+    ),
+    responses=responses(400, 413, 422, 503),
+)
+def classify(svc: ServiceDep, body: Annotated[ClassifyRequest, Body(openapi_examples=CLASSIFY)]):
+    normal = body.normal
+    if body.configurations is not None:
+        return {"results": svc.classify_many(body.configurations, body.tolerance, normal)}
+    return svc.classify(body.points, body.tolerance, normal)
