@@ -1,0 +1,466 @@
+"""Building the store: compute every Stratification for n = 3..n_max, verify, write, re-verify.
+
+For SQLite the store is written to ``<name>.tmp-<pid>`` beside the target, in one transaction,
+then re-opened read-only and checked (row counts, content sha256, every witness re-checked
+with exact integer arithmetic, every array compared with what was built), fsynced and renamed
+into place with :func:`os.replace`. Whatever goes wrong, the temporary file is removed and the
+previous store is left as it was. For other databases (PostgreSQL) everything, schema
+included, is written in one transaction with ``build_info`` last; a reader treats a database
+without a complete ``build_info`` as not ready.
+
+The functions a notebook uses:
+
+- :func:`build_store` -- compute and write (what ``clothstrata build`` runs);
+- :func:`compute_stratifications` -- just the core's part, verified;
+- :func:`write_store` -- write Stratifications you already have.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import subprocess
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+from sqlalchemy import create_engine, delete, event, insert
+from sqlalchemy.engine import Connection, Engine
+from sqlalchemy.exc import SQLAlchemyError
+
+import service
+from service.core.model import Stratification
+
+from . import models as m
+from .content import ContentHasher, canonical, content_rows, counts_of, json_default, jsonable, tables_from_counts
+from .errors import BuildError, StoreError, StoreUnavailable
+from .migrate import upgrade_head
+from .paths import display_url, resolve_url, sqlite_path
+from .verify import check_witnesses, first_difference
+
+__all__ = [
+    "N_MIN",
+    "N_MAX",
+    "MODES",
+    "Progress",
+    "build_store",
+    "compute_stratifications",
+    "write_store",
+]
+
+N_MIN, N_MAX = 3, 6
+MODES = ("exact", "paper")
+
+#: progress(stage, done, total), e.g. for a tqdm bar per stage
+Progress = Callable[[str, int, int], None]
+
+
+def _noop(stage: str, done: int, total: int) -> None:
+    pass
+
+
+def _check_parameters(n_max, mode) -> None:
+    if isinstance(n_max, bool) or not isinstance(n_max, (int, np.integer)):
+        raise StoreError(f"n_max must be an integer from {N_MIN} to {N_MAX}; got {n_max!r}")
+    if not N_MIN <= int(n_max) <= N_MAX:
+        raise StoreError(f"n_max must be from {N_MIN} to {N_MAX}; got {n_max}")
+    if mode not in MODES:
+        raise StoreError(f"mode must be one of {', '.join(MODES)}; got {mode!r}")
+
+
+# --------------------------------------------------------------------------- computing
+
+
+def compute_stratifications(
+    n_max: int = 6, mode: str = "exact", progress: Progress | None = None
+) -> tuple[dict[int, Stratification], dict[str, float]]:
+    """Build and verify the Stratification of every n = 3..n_max.
+
+    Returns ``({n: Stratification}, {"build_n<n>": s, "verify_n<n>": s})``. Raises the core's
+    ``WitnessError`` if a witness does not re-check.
+    """
+    _check_parameters(n_max, mode)
+    from service.core.stratify import build_stratification, verify_stratification
+
+    progress = progress or _noop
+    strats: dict[int, Stratification] = {}
+    timings: dict[str, float] = {}
+    for n in range(N_MIN, int(n_max) + 1):
+        t0 = time.perf_counter()
+        s = build_stratification(n, mode=mode, progress=progress)
+        t1 = time.perf_counter()
+        progress(f"verify n={n}", 0, 1)
+        verify_stratification(s)
+        progress(f"verify n={n}", 1, 1)
+        t2 = time.perf_counter()
+        strats[n] = s
+        timings[f"build_n{n}"] = round(t1 - t0, 4)
+        timings[f"verify_n{n}"] = round(t2 - t1, 4)
+    return strats, timings
+
+
+def build_store(
+    url_or_path: str | os.PathLike | None = None,
+    n_max: int = 6,
+    mode: str = "exact",
+    progress: Progress | None = None,
+    *,
+    missed_dir: str | os.PathLike | None = None,
+) -> dict:
+    """Compute n = 3..n_max in ``mode`` ("exact" or "paper") and write the store.
+
+    ``url_or_path``: a SQLAlchemy URL or a SQLite file path; None is the default store
+    (``$CLOTHSTRATA_DATABASE_URL`` or ``./data/clothstrata.sqlite``). Returns the build_info
+    dict as stored (plus ``"database_url"`` and ``"paper_missed_files"``, absolute paths).
+    """
+    _check_parameters(n_max, mode)
+    url = resolve_url(url_or_path)
+    _preflight(url)  # fail fast, before spending the build time
+    t0 = time.perf_counter()
+    strats, timings = compute_stratifications(n_max, mode, progress)
+    timings["compute"] = round(time.perf_counter() - t0, 4)
+    info = write_store(
+        url, strats, mode=mode, timings=timings, progress=progress, missed_dir=missed_dir
+    )
+    info["timings"]["total"] = round(time.perf_counter() - t0, 4)  # reported, not stored
+    return info
+
+
+def _paper_tables() -> tuple[dict, dict]:
+    from service.core.stratify import PAPER_TABLE1, PAPER_TABLE2
+
+    t1 = {
+        str(n): {"strata": a, "adjacencies": b, "degree_set": list(d)}
+        for n, (a, b, d) in PAPER_TABLE1.items()
+    }
+    t2 = {str(n): {"sn": a, "sigma": b} for n, (a, b) in PAPER_TABLE2.items()}
+    return t1, t2
+
+
+def _code_commit() -> str | None:
+    try:
+        out = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            cwd=Path(__file__).resolve().parent,
+            capture_output=True,
+            text=True,
+            timeout=5,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    if out.returncode != 0:
+        return None
+    return out.stdout.strip() or None
+
+
+# --------------------------------------------------------------------------- writing
+
+
+def _preflight(url: str) -> None:
+    """Refuse a target that cannot be written: in-memory SQLite, a directory that cannot be
+    created, a database server that does not answer or whose driver is missing."""
+    path = sqlite_path(url)
+    if path is not None:
+        parent = path.absolute().parent
+        try:
+            parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise StoreError(f"cannot create {parent}: {exc.strerror or exc}") from None
+        if path.is_dir():
+            raise StoreError(f"{path} is a directory")
+        if not os.access(parent, os.W_OK):
+            raise StoreError(f"cannot write to {parent}")
+        return
+    try:
+        engine = create_engine(url)
+    except (SQLAlchemyError, ImportError) as exc:
+        raise StoreUnavailable(f"cannot use {display_url(url)}: {exc}", "unreachable") from None
+    try:
+        with engine.connect():
+            pass
+    except SQLAlchemyError as exc:
+        msg = str(getattr(exc, "orig", None) or exc).strip().splitlines()
+        raise StoreUnavailable(
+            f"cannot connect to {display_url(url)}: {msg[0] if msg else type(exc).__name__}", "unreachable"
+        ) from None
+    finally:
+        engine.dispose()
+
+
+def _sqlite_engine(path: Path) -> Engine:
+    engine = create_engine("sqlite:///" + path.as_posix())
+
+    @event.listens_for(engine, "connect")
+    def _pragmas(dbapi_conn, _record):  # the temp file is discarded on failure: no journal
+        cur = dbapi_conn.cursor()
+        cur.execute("PRAGMA journal_mode=MEMORY")
+        cur.execute("PRAGMA synchronous=OFF")
+        cur.execute("PRAGMA foreign_keys=ON")
+        cur.close()
+
+    return engine
+
+
+def _inserter(conn: Connection, table: str, cols: tuple[str, ...]):
+    """A function inserting a list of row tuples with one DB-API executemany.
+
+    The driver's own executemany on plain tuples is several times faster than building
+    SQLAlchemy parameter dicts; drivers with another paramstyle go through ``insert()``.
+    """
+    style = conn.dialect.paramstyle
+    q = conn.dialect.identifier_preparer.quote
+    if style in ("qmark", "format", "pyformat"):
+        mark = "?" if style == "qmark" else "%s"
+        sql = (
+            f"INSERT INTO {q(table)} ({', '.join(q(c) for c in cols)}) "
+            f"VALUES ({', '.join([mark] * len(cols))})"
+        )
+        return lambda rows: conn.exec_driver_sql(sql, rows)
+    t = m.metadata.tables[table]
+    return lambda rows: conn.execute(insert(t), [dict(zip(cols, r)) for r in rows])
+
+
+def _write_content(
+    conn: Connection, strats: dict[int, Stratification], progress: Progress, total: int
+) -> str:
+    """Insert every content row; returns the content sha256 of exactly these rows."""
+    inserters = {t: _inserter(conn, t, cols) for t, cols, _ in m.CONTENT_TABLES}
+    hasher = ContentHasher()
+    done = 0
+    progress("write", 0, total)
+    for table, chunk in content_rows(strats):
+        inserters[table](chunk)
+        hasher.add_rows(table, chunk)
+        done += len(chunk)
+        progress("write", done, total)
+    return hasher.hexdigest()
+
+
+def _write_info(conn: Connection, info: dict) -> None:
+    rows = [
+        {"key": k, "value": json.dumps(jsonable(v), sort_keys=True)}
+        for k, v in info.items()
+        if k != "complete"
+    ]
+    conn.execute(insert(m.BuildInfo.__table__), rows)
+    # last of all: the marker a reader needs to see before it trusts the rest
+    conn.execute(insert(m.BuildInfo.__table__), [{"key": "complete", "value": "true"}])
+
+
+def _total_rows(counts: dict) -> int:
+    return sum(
+        c["strata"] + c["adjacencies"] + sum(c["states"].values()) + c["state_members"] + c["state_adjacencies"]
+        for c in counts.values()
+    )
+
+
+def write_store(
+    url_or_path: str | os.PathLike | None,
+    strats: dict[int, Stratification],
+    *,
+    mode: str | None = None,
+    timings: dict | None = None,
+    progress: Progress | None = None,
+    missed_dir: str | os.PathLike | None = None,
+) -> dict:
+    """Write Stratifications (one per n, same mode) to the store and verify what was written.
+
+    Every witness is re-checked (:func:`check_witnesses`) before anything is written, and
+    again from the written database. Returns the build_info dict (see :func:`build_store`).
+    """
+    t_start = time.perf_counter()
+    progress = progress or _noop
+    if not strats:
+        raise StoreError("nothing to write: no stratifications")
+    modes = {s.mode for s in strats.values()}
+    if len(modes) != 1 or (mode is not None and modes != {mode}):
+        raise StoreError(f"the stratifications must share one mode; got {sorted(modes)}")
+    mode = modes.pop()
+    for n, s in strats.items():
+        if s.n != n:
+            raise StoreError(f"stratification for n={n} says n={s.n}")
+        check_witnesses(s)
+    url = resolve_url(url_or_path)
+    target = sqlite_path(url)
+
+    counts = counts_of(strats)
+    table1, table2 = tables_from_counts(counts)
+    paper1, paper2 = _paper_tables()
+    missed = {str(n): s.extra.get("paper_missed") for n, s in strats.items()}
+    info = {
+        "schema_version": m.SCHEMA_VERSION,
+        "code_version": service.__version__,
+        "code_commit": _code_commit(),
+        "parameters": {"n_max": max(strats), "n_values": sorted(strats), "mode": mode},
+        "counts": counts,
+        "timings": {
+            **(timings or {}),
+            "core": {str(n): s.timings for n, s in strats.items()},
+        },
+        "built_at": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "paper_table1": paper1,
+        "paper_table2": paper2,
+        "table1": table1,
+        "table2": table2,
+        "extra": {
+            str(n): {k: v for k, v in s.extra.items() if k != "paper_missed"}
+            for n, s in strats.items()
+        },
+        "paper_missed": {
+            n: {"count": len(v), "file": f"paper_missed_n{n}.jsonl" if v else None}
+            for n, v in missed.items()
+            if v is not None
+        },
+    }
+    total = _total_rows(counts)
+    if target is not None:
+        info = _write_sqlite(target, strats, info, progress, total, t_start)
+        out_dir = Path(missed_dir) if missed_dir is not None else target.parent
+    else:
+        info = _write_server(url, strats, info, progress, total, t_start)
+        out_dir = Path(missed_dir) if missed_dir is not None else Path("data")
+    info["database_url"] = display_url(url)
+    info["paper_missed_files"] = _write_missed(out_dir, missed)
+    return info
+
+
+def _finish_info(info: dict, sha: str, t_write: float, t_start: float) -> dict:
+    info = dict(info)
+    info["content_sha256"] = sha
+    info["timings"] = {
+        **info["timings"],
+        "write": round(t_write, 4),
+        "write_store_total": round(time.perf_counter() - t_start, 4),
+    }
+    info["complete"] = True
+    return info
+
+
+def _verify_written(url: str, strats: dict[int, Stratification], info: dict, progress: Progress) -> float:
+    """Re-open what was written read-only and compare everything with what was built."""
+    from .read import open_store
+
+    t0 = time.perf_counter()
+    ns = sorted(strats)
+    reader = open_store(url, verify=True)
+    try:
+        stored = reader.build_info()
+        if stored.get("content_sha256") != info["content_sha256"]:
+            raise BuildError("the written content sha256 differs from the computed one")
+        for x, n in enumerate(ns):
+            progress("verify store", x, len(ns))
+            loaded = reader.load(n)
+            check_witnesses(loaded)
+            diff = first_difference(canonical(strats[n]), loaded)
+            if diff is not None:
+                raise BuildError(f"n={n}: the stored {diff} differ from what was built")
+        progress("verify store", len(ns), len(ns))
+    finally:
+        reader.close()
+    return time.perf_counter() - t0
+
+
+def _fsync(path: Path, directory: bool = False) -> None:
+    fd = os.open(path, os.O_RDONLY | (getattr(os, "O_DIRECTORY", 0) if directory else 0))
+    try:
+        os.fsync(fd)
+    except OSError:  # some file systems refuse fsync on directories
+        if not directory:
+            raise
+    finally:
+        os.close(fd)
+
+
+def _write_sqlite(
+    target: Path, strats, info: dict, progress: Progress, total: int, t_start: float
+) -> dict:
+    target = target.absolute()
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = target.with_name(f"{target.name}.tmp-{os.getpid()}")
+    leftovers = [tmp, tmp.with_name(tmp.name + "-journal")]
+    for p in leftovers:
+        p.unlink(missing_ok=True)
+    engine = None
+    try:
+        engine = _sqlite_engine(tmp)
+        t0 = time.perf_counter()
+        with engine.begin() as conn:
+            upgrade_head(conn)
+            sha = _write_content(conn, strats, progress, total)
+            info = _finish_info(info, sha, time.perf_counter() - t0, t_start)
+            _write_info(conn, {k: v for k, v in info.items()})
+        engine.dispose()
+        engine = None
+        t_verify = _verify_written("sqlite:///" + tmp.as_posix(), strats, info, progress)
+        info["timings"]["verify_store"] = round(t_verify, 4)  # reported, not stored
+        _fsync(tmp)
+        os.replace(tmp, target)
+        _fsync(target.parent, directory=True)
+        return info
+    except BaseException:
+        if engine is not None:
+            engine.dispose()
+        for p in leftovers:
+            p.unlink(missing_ok=True)
+        raise
+
+
+def _write_server(url: str, strats, info: dict, progress: Progress, total: int, t_start: float) -> dict:
+    try:
+        engine = create_engine(url)
+    except (SQLAlchemyError, ImportError) as exc:
+        raise StoreUnavailable(f"cannot use {display_url(url)}: {exc}", "unreachable") from None
+    try:
+        try:
+            conn = engine.connect()
+        except SQLAlchemyError as exc:
+            raise StoreUnavailable(
+                f"cannot connect to {display_url(url)}: {str(exc).splitlines()[0]}", "unreachable"
+            ) from None
+        t0 = time.perf_counter()
+        with conn, conn.begin():  # schema and rows in one transaction; build_info last
+            upgrade_head(conn)
+            for t in reversed(m.metadata.sorted_tables):  # replace a previous build
+                conn.execute(delete(t))
+            sha = _write_content(conn, strats, progress, total)
+            info = _finish_info(info, sha, time.perf_counter() - t0, t_start)
+            _write_info(conn, info)
+        try:
+            t_verify = _verify_written(url, strats, info, progress)
+        except BaseException:
+            with engine.begin() as conn:  # what was written is wrong: mark it not ready
+                conn.execute(delete(m.BuildInfo.__table__))
+            raise
+        info["timings"]["verify_store"] = round(t_verify, 4)
+        return info
+    finally:
+        engine.dispose()
+
+
+def _write_missed(out_dir: Path, missed: dict[str, list | None]) -> dict[str, str]:
+    """Write each nonempty ``paper_missed`` list to ``paper_missed_n<n>.jsonl``; remove a stale
+    file for an n where an exact build found none. Returns {n: absolute path}."""
+    written = {}
+    for n, rows in missed.items():
+        path = (out_dir / f"paper_missed_n{n}.jsonl").absolute()
+        if rows is None:
+            continue
+        if not rows:
+            path.unlink(missing_ok=True)
+            continue
+        out_dir.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}")
+        try:
+            with open(tmp, "w", encoding="utf-8") as f:
+                for r in rows:
+                    f.write(json.dumps(r, separators=(",", ":"), default=json_default) + "\n")
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, path)
+        except BaseException:
+            tmp.unlink(missing_ok=True)
+            raise
+        written[n] = str(path)
+    return written

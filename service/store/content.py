@@ -1,0 +1,270 @@
+"""The store's rows, computed from Stratifications: the content tables in canonical order, the
+content sha256 over them, row counts and the paper's tables. Shared by the build (which
+writes these rows) and the reader (which recomputes the hash from the database).
+
+The canonical order is primary-key order (``models.CONTENT_TABLES``); every row is hashed
+as its values in column order, ``str()``-ed and tab-joined, one line each, with a ``#table``
+line before each table.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Iterable, Iterator
+from itertools import islice, repeat
+
+import numpy as np
+
+from service.core.model import Stratification, state_kinds
+from service.core.signs import decode_many, minus_count, triples
+
+from . import models as m
+
+__all__ = [
+    "canonical",
+    "kinds_of",
+    "content_rows",
+    "ContentHasher",
+    "counts_of",
+    "tables_from_counts",
+    "jsonable",
+    "json_default",
+    "json_points",
+    "json_points_many",
+    "sign_strings",
+]
+
+_CHUNK = 10_000
+
+
+def canonical(s: Stratification) -> Stratification:
+    """The same Stratification with its edges in the store's order: by (edge_a, edge_b).
+
+    This is the order :meth:`StoreReader.load` returns; codes are already ascending.
+    """
+    order = np.lexsort((s.edge_b, s.edge_a))
+    if np.array_equal(order, np.arange(order.shape[0])):
+        return s
+    return Stratification(
+        n=s.n,
+        mode=s.mode,
+        codes=s.codes,
+        witnesses=s.witnesses,
+        edge_a=s.edge_a[order],
+        edge_b=s.edge_b[order],
+        edge_triple=s.edge_triple[order],
+        edge_middle=s.edge_middle[order],
+        edge_witness=s.edge_witness[order],
+        states=s.states,
+        timings=s.timings,
+        extra=s.extra,
+    )
+
+
+def json_points(w: np.ndarray) -> str:
+    """One configuration (n, 2) as compact JSON ``[[x,y],...]``."""
+    return json_points_many(np.asarray(w)[None])[0]
+
+
+def json_points_many(w: np.ndarray) -> list[str]:
+    """(S, n, 2) integer configurations as compact JSON strings, one per configuration."""
+    w = np.asarray(w)
+    if w.shape[0] == 0:
+        return []
+    n = w.shape[1]
+    fmt = "[" + ",".join(["[%d,%d]"] * n) + "]"
+    return [fmt % tuple(r) for r in w.reshape(w.shape[0], 2 * n).tolist()]
+
+
+def sign_strings(codes: np.ndarray, n: int) -> list[str]:
+    if codes.shape[0] == 0:
+        return []
+    d = decode_many(codes, n)
+    chars = np.where(d > 0, ord("+"), ord("-")).astype(np.uint8)
+    raw = chars.tobytes().decode("ascii")
+    w = d.shape[1]
+    return [raw[i * w : (i + 1) * w] for i in range(d.shape[0])]
+
+
+def _state_ids(strats: dict[int, Stratification]) -> dict[tuple[int, str], tuple[np.ndarray, np.ndarray]]:
+    """(n, kind) -> (sorted unique labels, their state ids); ids are 1.. in (n, kind, label) order."""
+    out = {}
+    next_id = 1
+    for n in sorted(strats):
+        s = strats[n]
+        for kind in kinds_of(s):
+            labels = np.unique(np.asarray(s.states[kind], dtype=np.int64))
+            ids = np.arange(next_id, next_id + labels.shape[0], dtype=np.int64)
+            next_id += labels.shape[0]
+            out[(n, kind)] = (labels, ids)
+    return out
+
+
+def kinds_of(s: Stratification) -> list[str]:
+    """The state kinds of s: those of state_kinds(n) first, then any others by name."""
+    known = [k for k in state_kinds(s.n) if k in s.states]
+    return known + sorted(k for k in s.states if k not in known)
+
+
+def _pair_counts(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Distinct (lo, hi) pairs of non-negative ints in lexicographic order, with multiplicity."""
+    base = np.int64(max(int(hi.max()), int(lo.max())) + 1)
+    keys, counts = np.unique(lo.astype(np.int64) * base + hi.astype(np.int64), return_counts=True)
+    return keys // base, keys % base, counts
+
+
+def content_rows(strats: dict[int, Stratification]) -> Iterator[tuple[str, list[tuple]]]:
+    """(table name, chunk of row tuples in ``CONTENT_TABLES`` column order) for every content
+    table, in canonical (primary key) order: the order the content sha256 is computed in."""
+    strats = {n: canonical(strats[n]) for n in sorted(strats)}
+    ids = _state_ids(strats)
+
+    def strata_rows():
+        for n, s in strats.items():
+            yield from zip(
+                repeat(n),
+                s.codes.tolist(),
+                sign_strings(s.codes, n),
+                minus_count(s.codes).tolist(),
+                s.degrees().tolist(),
+                json_points_many(s.witnesses),
+            )
+
+    def adjacency_rows():
+        for n, s in strats.items():
+            names = [f"{i + 1},{j + 1},{k + 1}" for i, j, k in triples(n)]
+            yield from zip(
+                repeat(n),
+                s.codes[s.edge_a].tolist(),
+                s.codes[s.edge_b].tolist(),
+                s.edge_triple.tolist(),
+                [names[p] for p in s.edge_triple.tolist()],
+                (s.edge_middle + 1).tolist(),
+                json_points_many(s.edge_witness),
+            )
+
+    def state_rows():
+        for (n, kind), (labels, sid) in ids.items():
+            lab = np.asarray(strats[n].states[kind], dtype=np.int64)
+            sizes = np.bincount(np.searchsorted(labels, lab), minlength=labels.shape[0])
+            yield from zip(
+                sid.tolist(),
+                repeat(n),
+                repeat(kind),
+                labels.tolist(),
+                sign_strings(labels, n),
+                sizes.tolist(),
+            )
+
+    def member_rows():
+        for (n, kind), (labels, sid) in ids.items():
+            s = strats[n]
+            member_id = sid[np.searchsorted(labels, np.asarray(s.states[kind], dtype=np.int64))]
+            order = np.lexsort((s.codes, member_id))
+            yield from zip(member_id[order].tolist(), repeat(n), s.codes[order].tolist())
+
+    def state_adjacency_rows():
+        for (n, kind), (labels, sid) in ids.items():
+            s = strats[n]
+            if s.n_edges == 0:
+                continue
+            lab = np.asarray(s.states[kind], dtype=np.int64)
+            ia = sid[np.searchsorted(labels, lab[s.edge_a])]
+            ib = sid[np.searchsorted(labels, lab[s.edge_b])]
+            x, y, c = _pair_counts(np.minimum(ia, ib), np.maximum(ia, ib))
+            yield from zip(x.tolist(), y.tolist(), c.tolist())
+
+    gens = {
+        "strata": strata_rows,
+        "adjacencies": adjacency_rows,
+        "states": state_rows,
+        "state_members": member_rows,
+        "state_adjacencies": state_adjacency_rows,
+    }
+    for table, _cols, _order in m.CONTENT_TABLES:
+        rows = gens[table]()
+        while chunk := list(islice(rows, _CHUNK)):
+            yield table, chunk
+
+
+class ContentHasher:
+    """sha256 over the content tables' rows in canonical order; the build and the reader feed
+    it the same rows (tuples in ``CONTENT_TABLES`` column order), table by table."""
+
+    def __init__(self):
+        self._h = hashlib.sha256()
+        self._table = None
+        # every value str()-ed, tab-separated: "%s" is str() for ints and strings alike
+        self._formats = {t: "\t".join(["%s"] * len(cols)) for t, cols, _ in m.CONTENT_TABLES}
+
+    def add_rows(self, table: str, rows: Iterable[tuple]) -> None:
+        """Hash rows (tuples, not Row objects) of one table; tables in CONTENT_TABLES order."""
+        if table != self._table:
+            self._h.update(f"#{table}\n".encode())
+            self._table = table
+        fmt = self._formats[table]
+        rows = iter(rows)
+        while chunk := list(islice(rows, _CHUNK)):
+            self._h.update(("\n".join(map(fmt.__mod__, chunk)) + "\n").encode())
+
+    def hexdigest(self) -> str:
+        return self._h.hexdigest()
+
+
+def counts_of(strats: dict[int, Stratification]) -> dict[str, dict]:
+    out = {}
+    for n, s in sorted(strats.items()):
+        kinds = kinds_of(s)
+        n_state_adj = 0
+        for kind in kinds:
+            lab = np.asarray(s.states[kind], dtype=np.int64)
+            if s.n_edges:
+                pa, pb = lab[s.edge_a], lab[s.edge_b]
+                n_state_adj += _pair_counts(np.minimum(pa, pb), np.maximum(pa, pb))[2].shape[0]
+        out[str(n)] = {
+            "strata": s.n_strata,
+            "adjacencies": s.n_edges,
+            "degree_set": s.degree_set(),
+            "states": {k: int(np.unique(s.states[k]).shape[0]) for k in kinds},
+            "state_members": s.n_strata * len(kinds),
+            "state_adjacencies": int(n_state_adj),
+        }
+    return out
+
+
+def tables_from_counts(counts: dict[str, dict]) -> tuple[dict, dict]:
+    """(table1, table2) in the paper's terms, from build_info counts."""
+    t1 = {
+        n: {"strata": c["strata"], "adjacencies": c["adjacencies"], "degree_set": c["degree_set"]}
+        for n, c in counts.items()
+    }
+    t2 = {n: {"sn": c["states"].get("sn"), "sigma": c["states"].get("sigma")} for n, c in counts.items()}
+    return t1, t2
+
+
+
+def json_default(x):
+    """``default=`` for json.dumps: numpy scalars and arrays as Python values."""
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, np.floating):
+        return float(x)
+    raise TypeError(f"{type(x).__name__} is not JSON serialisable")
+
+
+def jsonable(x):
+    if isinstance(x, dict):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return jsonable(x.tolist())
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, np.floating):
+        return float(x)
+    return x
+
+
