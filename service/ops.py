@@ -90,9 +90,9 @@ class Service:
         """Open the store read-only, verify it, load every n, close it."""
         from .store.read import open_store
 
-        reader = open_store(url_or_path)
+        reader = open_store(url_or_path, verify=False)
         try:
-            reader.check()
+            reader.check()  # schema version, row counts, content sha256
             strata = {n: reader.load(n) for n in reader.n_values()}
             info = reader.build_info()
         finally:
