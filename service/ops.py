@@ -252,7 +252,9 @@ class Service:
             if uniq.size == 1:
                 out["states"][kind] = self._signs(uniq[0], n)
         out["note"] = (
-            f"{len(out['degenerate'])} triple(s) lie on or within {tolerance} of a wall; "
+            f"{len(out['degenerate'])} triple(s) lie on a wall"
+            + (f" or within {tolerance} of one" if tolerance > 0 else "")
+            + "; "
             f"{found.size} stored strata resolve them"
             + (f" (the first {self.limits.max_consistent} listed)" if found.size > self.limits.max_consistent else "")
             + "; states listed are those all of them share"
@@ -314,7 +316,7 @@ class Service:
         over: str = "strata",
         movable: Sequence[int] | None = None,
         avoid: Sequence[str] | None = None,
-        avoid_internal: bool = False,
+        avoid_states: Sequence[Mapping] | None = None,
     ) -> dict:
         """A shortest sequence of wall crossings (see the API docs for the shapes)."""
         atlas, src = self._endpoint(source, "source")
@@ -333,30 +335,17 @@ class Service:
             tkind = target.get("kind") or kind or "sn"
             if kind is not None and tkind != kind:
                 raise InvalidInput(f"the target state is of kind {tkind!r} but the search is over {kind!r}")
-            label = from_string(target["state"])
-            if label.size != len(triples(n)):
-                raise InvalidInput(f"the target state has {label.size} signs; the source has n={n}")
-            tgt_state = (tkind, encode(label))
+            if tkind not in atlas.strat.states:
+                raise InvalidInput(f"unknown state kind {tkind!r} for n={n}; kinds: {', '.join(atlas.strat.states)}")
+            tgt_state = (tkind, self._code_for(target["state"], n, "the target state"))
             targets = atlas.members(tkind, tgt_state[1])
         else:
             tatlas, tgt = self._endpoint(target, "target")
             if tatlas.n != n:
                 raise InvalidInput(f"source and target have different n ({n} and {tatlas.n})")
             targets = np.asarray([tgt])
-        avoid_idx = None
-        if avoid:
-            parsed = [from_string(a) for a in avoid]
-            wrong = [a for a, p in zip(avoid, parsed) if p.size != len(triples(n))]
-            if wrong:
-                raise InvalidInput(f"avoided sign vectors must have n={n}: {', '.join(wrong)}")
-            codes = [encode(p) for p in parsed]
-            if kind is None:
-                avoid_idx = [i for i in atlas.indices_of(np.asarray(codes)).tolist() if i >= 0]
-            else:
-                labels = atlas.state_labels(kind)
-                pos = np.searchsorted(labels, codes)
-                avoid_idx = [int(p) for p, c in zip(pos, codes) if p < labels.size and labels[p] == c]
-        opts = dict(movable=mov, avoid=avoid_idx, avoid_internal=avoid_internal)
+        avoid_idx = self._avoided(atlas, kind, avoid or [], avoid_states or [])
+        opts = dict(movable=mov, avoid=avoid_idx)
         if kind is None:
             path = atlas.shortest_path(src, targets, **opts)
             body = self._strata_path(atlas, path, mov)
@@ -373,6 +362,39 @@ class Service:
             "length": path.length,
             **body,
         }
+
+    def _avoided(self, atlas: Atlas, kind: str | None, avoid: Sequence[str], states: Sequence[Mapping]) -> list[int]:
+        """Node indices (strata, or states of ``kind``) that a path may not visit."""
+        n = atlas.n
+        out: set[int] = set()
+        for i, a in enumerate(avoid):
+            code = self._code_for(a, n, f"avoid[{i}]")
+            try:
+                out.add(atlas.index_of(code) if kind is None else atlas.state_index(kind, code))
+            except NotAStratum as exc:
+                raise InvalidInput(f"avoid[{i}]: {exc}") from None
+        for i, ref in enumerate(states):
+            skind = ref.get("kind") or kind or "sn"
+            if kind is not None and skind != kind:
+                raise InvalidInput(f"avoid_states[{i}] is of kind {skind!r} but the search is over {kind!r}")
+            if skind not in atlas.strat.states:
+                raise InvalidInput(f"avoid_states[{i}]: unknown state kind {skind!r} for n={n}")
+            code = self._code_for(ref["label"], n, f"avoid_states[{i}]")
+            try:
+                if kind is None:
+                    out.update(atlas.members(skind, code).tolist())
+                else:
+                    out.add(atlas.state_index(kind, code))
+            except NotAStratum as exc:
+                raise InvalidInput(f"avoid_states[{i}]: {exc}") from None
+        return sorted(out)
+
+    @staticmethod
+    def _code_for(signs: str, n: int, where: str) -> int:
+        s = from_string(signs)
+        if s.size != len(triples(n)):
+            raise InvalidInput(f"{where}: {signs!r} has {s.size} signs; the source has n={n} ({len(triples(n))} signs)")
+        return encode(s)
 
     def _crossing(self, atlas: Atlas, edge: int, mov) -> dict:
         triple = atlas.edge_triple(edge)

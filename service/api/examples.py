@@ -59,14 +59,17 @@ TRANSITIONS = {
         },
         "The target is the nearest stratum of the state; every crossing moves point 1 or 2.",
     ),
-    "states_avoiding_internal": _ex(
-        "Over sigma*-states of 5 points, avoiding internal states",
+    "avoid_a_state": _ex(
+        "Turn 5 points over without ever having two of them inside the hull",
         {
             "source": {"signs": "++++++++++"},
             "target": {"signs": "----------"},
-            "over": "sigma",
-            "avoid_internal": True,
+            "avoid_states": [{"kind": "sn", "label": "+++++++---"}],
         },
+    ),
+    "over_sigma_states": _ex(
+        "The same over the quotient graph of sigma*-states",
+        {"source": {"signs": "++++++++++"}, "target": {"signs": "----------"}, "over": "sigma"},
     ),
 }
 

@@ -55,15 +55,8 @@ def _strict_int(v: Any) -> int:
     return v
 
 
-def _strict_bool(v: Any) -> bool:
-    if not isinstance(v, bool):
-        raise ValueError("true or false is required")
-    return v
-
-
 Coord = Annotated[float, BeforeValidator(_coord)]
 StrictInt = Annotated[int, BeforeValidator(_strict_int)]
-StrictBool = Annotated[bool, BeforeValidator(_strict_bool)]
 Point = Annotated[list[Coord], Field(min_length=2, max_length=3, description="[x, y] or [x, y, z]")]
 Signs = Annotated[str, Field(max_length=4096, description="a sign vector: `+`/`-` in the paper's triple order")]
 Normal = Annotated[
@@ -182,6 +175,11 @@ class TargetSpec(_Strict):
         return self
 
 
+class StateRef(_Strict):
+    label: Signs
+    kind: str | None = Field(default=None, max_length=64, description="default: `over`, else `sn`")
+
+
 class TransitionRequest(_Strict):
     source: SourceSpec
     target: TargetSpec
@@ -192,7 +190,9 @@ class TransitionRequest(_Strict):
     avoid: list[Signs] | None = Field(
         default=None, max_length=10_000, description="strata (or, over a state kind, state labels) the path may not visit"
     )
-    avoid_internal: StrictBool = Field(default=False, description="do not visit strata with a point inside a triangle of others")
+    avoid_states: list[StateRef] | None = Field(
+        default=None, max_length=1_000, description="states whose strata the path may not visit (over a kind: states of that kind)"
+    )
 
 
 class Crossing(BaseModel):

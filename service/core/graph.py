@@ -313,16 +313,17 @@ class Atlas:
         *,
         movable=None,
         avoid=None,
-        avoid_internal: bool = False,
     ) -> Path:
         """A shortest sequence of wall crossings from stratum ``source`` to any of ``targets``.
 
         ``movable``: 0-based points allowed to move; every crossing's triple must contain one
-        (None: all). ``avoid``: stratum indices the path may not visit; ``avoid_internal``: do
-        not visit strata whose points are not in convex position. Raises :class:`NoPath`.
+        (None: all). ``avoid``: stratum indices the path may not visit. Raises :class:`NoPath`.
+
+        (Avoiding every internal stratum is never useful: a wall crossing out of a stratum in
+        convex position always puts the middle point of the wall inside the hull of the others.)
         """
         targets = np.unique(np.asarray(list(targets), dtype=np.int64))
-        blocked = self._blocked(avoid, avoid_internal)
+        blocked = self._blocked(avoid)
         self._check_ends(source, targets, blocked, "stratum", "strata")
         targets = targets[~blocked[targets]]
         edge_ok = None
@@ -331,12 +332,10 @@ class Atlas:
             self._check_fixed(source, targets, movable)
         return self._astar(int(source), targets, edge_ok, blocked.tolist(), movable)
 
-    def _blocked(self, avoid, avoid_internal: bool) -> np.ndarray:
+    def _blocked(self, avoid) -> np.ndarray:
         blocked = np.zeros(self.n_strata, dtype=bool)
         if avoid is not None:
             blocked[np.asarray(list(avoid), dtype=np.int64)] = True
-        if avoid_internal:
-            blocked |= self.internal
         return blocked
 
     @staticmethod
@@ -451,20 +450,15 @@ class Atlas:
         *,
         movable=None,
         avoid=None,
-        avoid_internal: bool = False,
     ) -> Path:
         """A shortest path between states of ``kind`` (indices into :meth:`state_labels`) on
         the quotient graph; each step's edge is the lowest allowed stratum adjacency realising
-        it. ``avoid``: state indices; ``avoid_internal`` drops states whose strata are internal
-        (convex position is invariant under relabelling, so a state is internal or not as a
-        whole). Self-loops are never steps."""
+        it. ``avoid``: state indices. Self-loops are never steps."""
         labels, of = self._state_index(kind)
         k = labels.size
         blocked = np.zeros(k, dtype=bool)
         if avoid is not None:
             blocked[np.asarray(list(avoid), dtype=np.int64)] = True
-        if avoid_internal:
-            blocked[of[self.internal]] = True
         self._check_ends(source, np.asarray([target]), blocked, "state", "states")
         ea = np.asarray(self.strat.edge_a, dtype=np.int64)
         eb = np.asarray(self.strat.edge_b, dtype=np.int64)

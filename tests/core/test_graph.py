@@ -145,14 +145,13 @@ def test_shortest_with_movable_and_avoid_matches_bfs(atlases, data):
     a = atlases[n]
     movable = data.draw(st.sets(st.integers(0, n - 1), min_size=1, max_size=n))
     avoid = data.draw(st.sets(st.integers(0, a.n_strata - 1), max_size=30))
-    internal = data.draw(st.booleans())
     u = data.draw(st.integers(0, a.n_strata - 1))
     v = data.draw(st.integers(0, a.n_strata - 1))
     ok = a.movable_edges(movable)
-    blocked = set(avoid) | (set(np.nonzero(a.internal)[0].tolist()) if internal else set())
+    blocked = set(avoid)
     g = _nx(a, ok, blocked)
     try:
-        path = a.shortest_path(u, [v], movable=movable, avoid=avoid, avoid_internal=internal)
+        path = a.shortest_path(u, [v], movable=movable, avoid=avoid)
     except NoPath as exc:
         assert u in blocked or v in blocked or not (g.has_node(u) and g.has_node(v) and nx.has_path(g, u, v)), exc
         return
@@ -174,6 +173,15 @@ def test_nearest_member_of_a_state(atlases):
             dist = nx.multi_source_dijkstra_path_length(g, set(members.tolist()))
             assert path.length == dist[u]
             _check_walk(a, path, u, set(members.tolist()))
+
+
+def test_convex_position_strata_are_isolated_among_external_ones(atlases):
+    """Why the API has no 'avoid internal strata': every neighbour of a stratum in convex
+    position is internal, for every n."""
+    for n in (4, 5, 6):
+        a = atlases[n]
+        for s in np.nonzero(~a.internal)[0].tolist():
+            assert all(a.internal[x.index] for x in a.neighbors(s))
 
 
 def test_no_path_reasons(atlases):

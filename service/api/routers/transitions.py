@@ -30,8 +30,10 @@ router = APIRouter(prefix="/v1/transitions", tags=["transitions"])
         "kind the crossing shown is the lowest-numbered stratum adjacency realising the step.\n\n"
         "Options: `movable` (1-based points that may move: every crossing's triple must contain "
         "one, e.g. only the grasped corners), `avoid` (strata, or over a kind state labels, not to "
-        "visit), `avoid_internal` (no point inside a triangle of others). When no path exists the "
-        "answer is a 422 `no-path` problem whose `reason` says why."
+        "visit) and `avoid_states` (every stratum of these states, e.g. the S_n-state of strata with "
+        "two points inside the hull). Note that avoiding all internal strata leaves no path at all: "
+        "any wall crossing out of convex position puts a point inside the hull of the others. "
+        "When no path exists the answer is a 422 `no-path` problem whose `reason` says why."
     ),
     responses=responses(400, 404, 413, 422, 503),
 )
@@ -42,5 +44,5 @@ def shortest(svc: ServiceDep, body: Annotated[TransitionRequest, Body(openapi_ex
         over=body.over,
         movable=body.movable,
         avoid=body.avoid,
-        avoid_internal=body.avoid_internal,
+        avoid_states=[a.model_dump() for a in body.avoid_states or []],
     )
