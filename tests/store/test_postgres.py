@@ -1,0 +1,88 @@
+"""The same models, migrations, build and reader on PostgreSQL.
+
+Runs only when ``CLOTHSTRATA_TEST_POSTGRES_URL`` names a database the tests may wipe, e.g.
+``postgresql+psycopg://postgres@127.0.0.1:55432/clothstrata_test`` (and psycopg is
+installed: ``pip install -e '.[postgres]'``); skipped otherwise.
+"""
+
+import os
+
+import numpy as np
+import pytest
+
+URL = os.environ.get("CLOTHSTRATA_TEST_POSTGRES_URL")
+
+
+@pytest.fixture(scope="module")
+def pg_url():
+    if not URL:
+        pytest.skip("CLOTHSTRATA_TEST_POSTGRES_URL is not set")
+    pytest.importorskip("psycopg")
+    from sqlalchemy import create_engine, text
+    from sqlalchemy.exc import OperationalError
+
+    engine = create_engine(URL)
+    try:
+        with engine.begin() as conn:
+            conn.execute(text("DROP SCHEMA public CASCADE"))
+            conn.execute(text("CREATE SCHEMA public"))
+    except OperationalError as exc:
+        pytest.skip(f"no PostgreSQL server at {URL}: {exc.orig}")
+    finally:
+        engine.dispose()
+    return URL
+
+
+def test_migrations_match_models(pg_url):
+    from alembic.autogenerate import compare_metadata
+    from alembic.migration import MigrationContext
+    from sqlalchemy import create_engine
+
+    from service.store import models as m
+    from service.store.migrate import upgrade_head
+
+    engine = create_engine(pg_url)
+    with engine.begin() as conn:
+        upgrade_head(conn)
+    with engine.connect() as conn:
+        diff = compare_metadata(MigrationContext.configure(conn, opts={"compare_type": True}), m.metadata)
+    engine.dispose()
+    assert diff == []
+
+
+def test_build_read_tamper_rebuild(pg_url, stratifications_n5, tmp_path, monkeypatch):
+    from sqlalchemy import create_engine, text
+
+    from service.store import build as build_mod
+    from service.store.build import write_store
+    from service.store.content import canonical
+    from service.store.errors import StoreUnavailable
+    from service.store.read import open_store
+
+    info = write_store(pg_url, stratifications_n5, missed_dir=tmp_path)
+    with open_store(pg_url) as store:
+        assert store.n_values() == [3, 4, 5]
+        assert store.build_info()["content_sha256"] == info["content_sha256"]
+        loaded = store.load(5)
+        assert np.array_equal(loaded.edge_witness, canonical(stratifications_n5[5]).edge_witness)
+        assert [x["code"] for x in store.neighbours(4, 0)] == [1, 2, 4, 8]
+
+    # a failing rebuild rolls back: the previous build is still served
+    monkeypatch.setattr(build_mod, "_write_info", lambda *a: (_ for _ in ()).throw(RuntimeError("injected")))
+    with pytest.raises(RuntimeError, match="injected"):
+        write_store(pg_url, {3: stratifications_n5[3]}, missed_dir=tmp_path)
+    monkeypatch.undo()
+    with open_store(pg_url) as store:
+        assert store.n_values() == [3, 4, 5]
+
+    engine = create_engine(pg_url)
+    with engine.begin() as conn:
+        conn.execute(text("UPDATE strata SET degree = degree + 1 WHERE n = 4 AND code = 0"))
+    engine.dispose()
+    with pytest.raises(StoreUnavailable) as e:
+        open_store(pg_url)
+    assert e.value.kind == "sha256"
+
+    write_store(pg_url, {3: stratifications_n5[3]}, missed_dir=tmp_path)
+    with open_store(pg_url) as store:
+        assert store.n_values() == [3]
