@@ -1,0 +1,83 @@
+"""GET /v1/states and /v1/states/graph: the paper's Table 2 and Figs 9-10 shapes."""
+
+from __future__ import annotations
+
+import networkx as nx
+import pytest
+
+
+def test_sn_states_of_five_points(client):
+    r = client.get("/v1/states", params={"n": 5, "kind": "sn"})
+    assert r.status_code == 200
+    assert r.json() == {
+        "n": 5,
+        "kind": "sn",
+        "description": "S_n-states: strata equal after relabelling the points (section 4)",
+        "count": 3,
+        "states": [
+            {"label": "++++++++++", "size": 24, "internal": False, "self_loop": False, "degree": 1},
+            {"label": "+++++++++-", "size": 120, "internal": True, "self_loop": True, "degree": 2},
+            {"label": "+++++++---", "size": 120, "internal": True, "self_loop": True, "degree": 1},
+        ],
+    }
+
+
+@pytest.mark.parametrize("n, sn, sigma", [(3, 1, 2), (4, 2, 5), (5, 3, 23), (6, 20, 150)])
+def test_table_2(client, n, sn, sigma):
+    assert client.get("/v1/states", params={"n": n, "kind": "sn"}).json()["count"] == sn
+    body = client.get("/v1/states", params={"n": n, "kind": "sigma"}).json()
+    assert body["count"] == sigma
+    labels = [s["label"] for s in body["states"]]
+    assert labels == sorted(labels) and not any(s["self_loop"] for s in body["states"])
+
+
+def test_gamma_descriptions(client):
+    body = client.get("/v1/states", params={"n": 6, "kind": "gamma_nm_5"}).json()
+    assert body["description"] == (
+        "Gamma(n,5)-states: same sigma*-state and p1..p5 in the same S_m-state (Definition 4)"
+    )
+    assert sum(s["size"] for s in body["states"]) == 11904
+
+
+def test_graph_node_link(client):
+    r = client.get("/v1/states/graph", params={"n": 4})
+    assert r.json() == {
+        "directed": False,
+        "multigraph": False,
+        "graph": {"n": 4, "kind": "sn"},
+        "nodes": [
+            {"size": 6, "self_loop": False, "id": "++++"},
+            {"size": 8, "self_loop": False, "id": "+++-"},
+        ],
+        "links": [{"weight": 24, "source": "++++", "target": "+++-"}],
+    }
+
+
+def test_graph_loads_in_networkx(client):
+    data = client.get("/v1/states/graph", params={"n": 5, "kind": "sn"}).json()
+    g = nx.node_link_graph(data, edges="links")
+    assert sorted(g.nodes) == ["++++++++++", "+++++++++-", "+++++++---"]
+    assert g.has_edge("+++++++++-", "+++++++++-")  # section 4: B holds two adjacent strata
+    assert sum(d["weight"] for _, _, d in g.edges(data=True)) == 600
+    states = client.get("/v1/states", params={"n": 5, "kind": "sn"}).json()["states"]
+    assert {s["label"]: s["degree"] for s in states} == {
+        v: sum(1 for u in g.neighbors(v) if u != v) for v in g.nodes
+    }
+
+
+@pytest.mark.parametrize(
+    "params, status, slug, detail",
+    [
+        ({"n": 7}, 404, "not-found", "no stored stratification for n=7; the store holds n = 3..6"),
+        ({"n": 4, "kind": "gamma_mn_4"}, 422, "invalid-input", "unknown state kind 'gamma_mn_4' for n=4; kinds: sn, sigma, cyclic"),
+        ({"n": 2}, 422, "invalid-request", None),
+        ({"n": "five"}, 422, "invalid-request", None),
+        ({}, 422, "invalid-request", "query.n: Field required"),
+    ],
+)
+def test_errors(client, params, status, slug, detail):
+    for path in ("/v1/states", "/v1/states/graph"):
+        r = client.get(path, params=params)
+        assert r.status_code == status and r.json()["type"] == f"/problems/{slug}"
+        if detail:
+            assert r.json()["detail"] == detail
