@@ -73,7 +73,7 @@ TRANSITIONS = {
     ),
 }
 
-N = {"five": _ex("5 points", 5), "six": _ex("6 points", 6), "four": _ex("4 points", 4)}
+N = {"five": _ex("5 points", 5), "six": _ex("6 points", 6)}  # any n with any kind below
 KIND = {
     "sn": _ex("S_n-states", "sn"),
     "sigma": _ex("sigma*-states", "sigma"),

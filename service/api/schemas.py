@@ -58,7 +58,9 @@ def _strict_int(v: Any) -> int:
 Coord = Annotated[float, BeforeValidator(_coord)]
 StrictInt = Annotated[int, BeforeValidator(_strict_int)]
 Point = Annotated[list[Coord], Field(min_length=2, max_length=3, description="[x, y] or [x, y, z]")]
-Signs = Annotated[str, Field(max_length=4096, description="a sign vector: `+`/`-` in the paper's triple order")]
+Signs = Annotated[
+    str, Field(max_length=1140, description="a sign vector: `+`/`-` in the paper's triple order (n <= 20)")
+]
 Normal = Annotated[
     list[Coord],
     Field(min_length=3, max_length=3, description="normal of the projection plane (3D input; default [0, 0, 1]: the table seen from above)"),
@@ -188,7 +190,7 @@ class TransitionRequest(_Strict):
         default=None, max_length=64, description="points (1-based) allowed to move: every crossing's triple contains one"
     )
     avoid: list[Signs] | None = Field(
-        default=None, max_length=10_000, description="strata (or, over a state kind, state labels) the path may not visit"
+        default=None, max_length=1_000, description="strata (or, over a state kind, state labels) the path may not visit"
     )
     avoid_states: list[StateRef] | None = Field(
         default=None, max_length=1_000, description="states whose strata the path may not visit (over a kind: states of that kind)"

@@ -1,0 +1,82 @@
+"""The docs work offline, and every operation is documented with an example that runs."""
+
+from __future__ import annotations
+
+import re
+from itertools import product
+
+import pytest
+
+from service.api.docs import ASSETS, STATIC_URL
+
+
+def test_docs_pages_use_local_assets_only(client):
+    for page in ("/docs", "/redoc"):
+        r = client.get(page)
+        assert r.status_code == 200 and r.headers["content-type"].startswith("text/html")
+        urls = re.findall(r'(?:src|href)="([^"]+)"', r.text)
+        assert urls and all(u.startswith("/") for u in urls), urls
+        assert "cdn" not in r.text and "fonts.googleapis" not in r.text
+        for u in urls:
+            assert client.get(u).status_code == 200
+    assert "url: '/openapi.json'" in client.get("/docs").text
+
+
+def test_assets_are_served(client):
+    sizes = {a: len(client.get(f"{STATIC_URL}/{a}").content) for a in ASSETS}
+    assert all(s > 1000 for s in sizes.values()), sizes
+    assert client.get("/docs/oauth2-redirect").status_code == 200
+
+
+def _operations(schema):
+    for path, item in schema["paths"].items():
+        for method, op in item.items():
+            yield path, method, op
+
+
+def test_every_operation_is_documented(client):
+    schema = client.get("/openapi.json").json()
+    ops = list(_operations(schema))
+    assert len(ops) == 13  # the 11 of DESIGN.md and the 2 problem-type documents
+    for path, method, op in ops:
+        assert op.get("summary"), (path, method)
+        assert op.get("description"), (path, method)
+        for status, resp in op["responses"].items():
+            if int(status) >= 400:
+                assert list(resp["content"]) == ["application/problem+json"], (path, status)
+        params = op.get("parameters", [])
+        for p in params:
+            if p.get("required"):
+                assert p.get("examples"), (path, p["name"])
+        if "requestBody" in op:
+            assert op["requestBody"]["content"]["application/json"].get("examples"), path
+    assert "HTTPValidationError" not in schema["components"]["schemas"]
+
+
+def _cases(schema):
+    """(method, url, query, json) for every combination of examples of every operation: in
+    "Try it out" each parameter's example is picked independently."""
+    for path, method, op in _operations(schema):
+        params = [p for p in op.get("parameters", []) if p.get("examples")]
+        body_examples = op.get("requestBody", {}).get("content", {}).get("application/json", {}).get("examples")
+        choices = [[(p, ex["value"]) for ex in p["examples"].values()] for p in params]
+        bodies = [ex["value"] for ex in body_examples.values()] if body_examples else [None]
+        for combo in product(*choices):
+            url, query = path, {}
+            for p, value in combo:
+                if p["in"] == "path":
+                    url = url.replace("{" + p["name"] + "}", str(value))
+                else:
+                    query[p["name"]] = value
+            for body in bodies:
+                yield method, url, query, body
+
+
+def test_every_example_runs(client):
+    schema = client.get("/openapi.json").json()
+    ran = 0
+    for method, url, query, body in _cases(schema):
+        r = client.request(method, url, params=query, json=body)
+        assert 200 <= r.status_code < 300, (method, url, query, body, r.text)
+        ran += 1
+    assert ran >= 25
