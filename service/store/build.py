@@ -390,7 +390,7 @@ def _write_sqlite(
             upgrade_head(conn)
             sha = _write_content(conn, strats, progress, total)
             info = _finish_info(info, sha, time.perf_counter() - t0, t_start)
-            _write_info(conn, {k: v for k, v in info.items()})
+            _write_info(conn, info)
         engine.dispose()
         engine = None
         t_verify = _verify_written("sqlite:///" + tmp.as_posix(), strats, info, progress)
