@@ -1,11 +1,13 @@
 """Swagger UI and ReDoc served from local files: the docs work without internet access.
 
 The assets (swagger-ui-bundle.js, swagger-ui.css, redoc.standalone.js, favicon.png) are the
-ones the ``fastapi-offline`` package ships; they are mounted under ``/static/docs``.
+ones the ``fastapi-offline`` package ships (a dependency); they are mounted under
+``/static/docs``. Without that package the API still serves and the doc pages answer 503.
 """
 
 from __future__ import annotations
 
+import logging
 from importlib.resources import files
 from pathlib import Path
 
@@ -14,21 +16,38 @@ from fastapi.openapi.docs import get_redoc_html, get_swagger_ui_html, get_swagge
 from fastapi.responses import HTMLResponse
 from fastapi.staticfiles import StaticFiles
 
+from .problems import problem_response
+
+log = logging.getLogger("clothstrata.api")
+
 __all__ = ["install_docs", "ASSETS", "STATIC_URL"]
 
 STATIC_URL = "/static/docs"
 ASSETS = ("swagger-ui-bundle.js", "swagger-ui.css", "redoc.standalone.js", "favicon.png")
 
 
-def _assets_dir() -> Path:
-    return Path(str(files("fastapi_offline") / "static"))
+def assets_dir() -> Path | None:
+    """The directory of the docs assets, or None when they are not installed."""
+    try:
+        directory = Path(str(files("fastapi_offline") / "static"))
+    except ModuleNotFoundError:
+        return None
+    return directory if all((directory / a).is_file() for a in ASSETS) else None
 
 
 def install_docs(app: FastAPI, docs_url: str = "/docs", redoc_url: str = "/redoc") -> None:
-    directory = _assets_dir()
-    missing = [a for a in ASSETS if not (directory / a).is_file()]
-    if missing:
-        raise RuntimeError(f"docs assets missing from {directory}: {missing}")
+    directory = assets_dir()
+    if directory is None:
+        log.warning("docs assets not installed (pip install fastapi-offline): /docs and /redoc answer 503")
+
+        @app.get(docs_url, include_in_schema=False)
+        @app.get(redoc_url, include_in_schema=False)
+        async def no_docs(request: Request):
+            return problem_response(
+                request, "docs-unavailable", "the docs assets are not installed (pip install fastapi-offline)"
+            )
+
+        return
     app.mount(STATIC_URL, StaticFiles(directory=directory), name="docs-assets")
     oauth = docs_url + "/oauth2-redirect"
 

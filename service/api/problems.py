@@ -106,6 +106,7 @@ PROBLEMS = {
             "The stratification store is missing, unreachable, of another schema version, or failed "
             "its count or sha256 check; `reason` says which. The server retries while /readyz is polled.",
         ),
+        ProblemType("docs-unavailable", 503, "Docs unavailable", "The Swagger UI / ReDoc assets are not installed (the fastapi-offline package)."),
         ProblemType("internal-error", 500, "Internal error", "A bug: the server logged it."),
     ]
 }
