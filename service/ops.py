@@ -14,6 +14,8 @@ bodies, and raises the core's exceptions (``service.core.errors``, ``service.cor
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from functools import lru_cache
+from math import comb
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -28,11 +30,9 @@ from .core.model import KIND_DESCRIPTIONS, Stratification
 from .core.orientation import coincident_pairs, near_walls, orientation_signs
 from .core.signs import (
     MAX_CODE_N,
-    decode,
     encode,
     encode_many,
     from_string,
-    minus_count,
     n_from_length,
     to_string,
     triples,
@@ -120,8 +120,9 @@ class Service:
             return f"n = {ns[0]}..{ns[-1]}"
         return "n in {" + ", ".join(map(str, ns)) + "}"
 
-    def _signs(self, code: int, n: int) -> str:
-        return to_string(decode(int(code), n))
+    @staticmethod
+    def _signs(code: int, n: int) -> str:
+        return _code_string(int(code), comb(n, 3))
 
     def _states_of(self, atlas: Atlas, index: int) -> dict[str, str]:
         return {k: self._signs(v[index], atlas.n) for k, v in atlas.strat.states.items()}
@@ -131,7 +132,7 @@ class Service:
         return {
             "n": atlas.n,
             "signs": self._signs(code, atlas.n),
-            "minus_count": int(minus_count(np.asarray([code]))[0]),
+            "minus_count": code.bit_count(),
             "degree": atlas.degree(index),
             "internal": bool(atlas.internal[index]),
             "witness": np.asarray(atlas.strat.witnesses[index]).tolist(),
@@ -226,9 +227,10 @@ class Service:
             "valid": None,
             "note": None,
         }
-        if n <= 12:
-            v = find_violation(s)
-            out["valid"] = v is None
+        if n not in self.atlases or degenerate.any():
+            out["valid"] = find_violation(s) is None if n <= 12 else None
+        else:
+            out["valid"] = True  # a realised uniform vector: checked below against the store
         if n not in self.atlases:
             if n <= MAX_CODE_N and not degenerate.any():
                 out["states"] = {"sn": to_string(sn_label(s))}
@@ -559,6 +561,15 @@ class Service:
             "tables": tables,
             "limits": asdict(self.limits),
         }
+
+
+_TO_SIGNS = str.maketrans("01", "+-")
+
+
+@lru_cache(maxsize=4096)
+def _code_string(code: int, length: int) -> str:
+    """The ``+``/``-`` string of a code (first sign = most significant bit)."""
+    return format(code, f"0{length}b").translate(_TO_SIGNS)
 
 
 def _corners_ok(corners, n_vertices: int) -> bool:
