@@ -79,15 +79,20 @@ def display_url(url: str) -> str:
 
 
 def migrations_dir() -> Path:
-    """The Alembic script directory (``migrations/`` at the root of the source checkout).
-
-    ``$CLOTHSTRATA_MIGRATIONS`` overrides it, for installs that keep the migrations elsewhere.
+    """The Alembic script directory: ``$CLOTHSTRATA_MIGRATIONS`` if set, else ``migrations/``
+    at the root of the source checkout this package runs from (an editable install), else
+    ``./migrations`` (a non-editable install run from the source tree, e.g. a Docker build).
     """
     env = os.environ.get("CLOTHSTRATA_MIGRATIONS")
-    path = Path(env) if env else Path(__file__).resolve().parents[2] / "migrations"
-    if not (path / "env.py").is_file():
-        raise StoreError(
-            f"Alembic migrations not found at {path}; install clothstrata from its source "
-            "checkout (pip install -e .) or set CLOTHSTRATA_MIGRATIONS"
-        )
-    return path
+    if env:
+        candidates = [Path(env)]
+    else:
+        candidates = [Path(__file__).resolve().parents[2] / "migrations", Path.cwd() / "migrations"]
+    for path in candidates:
+        if (path / "env.py").is_file() and (path / "versions").is_dir():
+            return path
+    raise StoreError(
+        f"Alembic migrations not found (looked in {', '.join(map(str, candidates))}); "
+        "install clothstrata from its source checkout (pip install -e .), run from the "
+        "checkout, or set CLOTHSTRATA_MIGRATIONS"
+    )

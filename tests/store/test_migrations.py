@@ -5,6 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from alembic import command
 from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
@@ -126,3 +127,15 @@ def test_alembic_reads_the_environment_url(tmp_path):
     assert r.returncode == 0, r.stderr
     assert path.is_file()
     assert not (tmp_path / "data").exists()
+
+
+def test_migrations_dir_override_and_error(tmp_path, monkeypatch):
+    from service.store.errors import StoreError
+    from service.store.paths import migrations_dir
+
+    assert migrations_dir() == ROOT / "migrations"
+    monkeypatch.setenv("CLOTHSTRATA_MIGRATIONS", str(ROOT / "migrations"))
+    assert migrations_dir() == ROOT / "migrations"
+    monkeypatch.setenv("CLOTHSTRATA_MIGRATIONS", str(tmp_path))
+    with pytest.raises(StoreError, match=f"Alembic migrations not found \\(looked in {tmp_path}\\)"):
+        migrations_dir()
