@@ -441,12 +441,11 @@ def _write_server(url: str, strats, info: dict, progress: Progress, total: int, 
 
 def _write_missed(out_dir: Path, missed: dict[str, list | None]) -> dict[str, str]:
     """Write each nonempty ``paper_missed`` list to ``paper_missed_n<n>.jsonl``; remove a stale
-    file for an n where an exact build found none. Returns {n: absolute path}."""
+    file for an n where this build found none or (paper mode) did not compare. Returns
+    {n: absolute path}."""
     written = {}
     for n, rows in missed.items():
         path = (out_dir / f"paper_missed_n{n}.jsonl").absolute()
-        if rows is None:
-            continue
         if not rows:
             path.unlink(missing_ok=True)
             continue

@@ -283,7 +283,10 @@ def test_in_memory_sqlite_is_refused():
 
 
 def test_paper_mode_n5(tmp_path):
+    stale = tmp_path / "paper_missed_n5.jsonl"  # left by an earlier exact build of another store
+    stale.write_text("old\n")
     info = build_store(tmp_path / "p.sqlite", n_max=5, mode="paper")
+    assert not stale.exists()
     assert info["parameters"]["mode"] == "paper"
     assert info["table1"] == N5_COUNTS
     assert info["paper_missed"] == {}
