@@ -287,7 +287,13 @@ class Atlas:
     def state_graph(self, kind: str) -> nx.Graph:
         """The quotient graph of a state kind: label codes as nodes, with ``size``, and edges
         with ``weight`` = number of stratum adjacencies between the two states; self-loops where
-        two adjacent strata share a state."""
+        two adjacent strata share a state. Built once per kind: treat it as read-only."""
+        cache = self.__dict__.setdefault("_graph_cache", {})
+        if kind not in cache:
+            cache[kind] = self._build_state_graph(kind)
+        return cache[kind]
+
+    def _build_state_graph(self, kind: str) -> nx.Graph:
         nodes, sizes, edges = state_graph(self._labels(kind), self.strat.edge_a, self.strat.edge_b)
         g = nx.Graph(n=self.n, kind=kind)
         for code, size in zip(nodes.tolist(), sizes.tolist()):
@@ -300,10 +306,13 @@ class Atlas:
         """:meth:`state_graph` as node-link JSON with ``+``/``-`` labels as node ids."""
         g = self.state_graph(kind)
         name = {c: to_string(decode(c, self.n)) for c in g.nodes}
-        h = nx.relabel_nodes(g, name)
-        for node in h.nodes:
-            h.nodes[node]["self_loop"] = h.has_edge(node, node)
-        return nx.node_link_data(h, edges="links")
+        return {
+            "directed": False,
+            "multigraph": False,
+            "graph": dict(g.graph),
+            "nodes": [{**g.nodes[c], "self_loop": g.has_edge(c, c), "id": name[c]} for c in g.nodes],
+            "links": [{**d, "source": name[a], "target": name[b]} for a, b, d in g.edges(data=True)],
+        }
 
     # ---- shortest transitions ------------------------------------------------------------
     def shortest_path(
