@@ -5,7 +5,6 @@ from __future__ import annotations
 import re
 from itertools import product
 
-
 from service.api.docs import ASSETS, STATIC_URL
 
 
