@@ -1,4 +1,8 @@
-"""Dependencies of the routes, as ``Annotated`` aliases: the loaded service and the settings."""
+"""Dependencies of the routes, as ``Annotated`` aliases: the loaded service and the settings.
+
+They are ``async`` (they only read ``app.state``): a plain ``def`` dependency would cost every
+request an extra hop through the thread pool.
+"""
 
 from __future__ import annotations
 
@@ -65,15 +69,15 @@ class StoreState:
         return self.service
 
 
-def get_store(request: Request) -> StoreState:
+async def get_store(request: Request) -> StoreState:
     return request.app.state.store
 
 
-def get_service(request: Request) -> Service:
+async def get_service(request: Request) -> Service:
     return request.app.state.store.require()
 
 
-def get_settings(request: Request) -> Settings:
+async def get_settings(request: Request) -> Settings:
     return request.app.state.settings
 
 

@@ -10,6 +10,7 @@ from ..deps import ServiceDep
 from ..examples import CLASSIFY
 from ..problems import responses
 from ..schemas import ClassifyBatch, ClassifyRequest, ClassifyResult
+from . import reply
 
 router = APIRouter(prefix="/v1", tags=["classify"])
 
@@ -36,5 +37,5 @@ router = APIRouter(prefix="/v1", tags=["classify"])
 def classify(svc: ServiceDep, body: Annotated[ClassifyRequest, Body(openapi_examples=CLASSIFY)]):
     normal = body.normal
     if body.configurations is not None:
-        return {"results": svc.classify_many(body.configurations, body.tolerance, normal)}
-    return svc.classify(body.points, body.tolerance, normal)
+        return reply(ClassifyBatch, {"results": svc.classify_many(body.configurations, body.tolerance, normal)})
+    return reply(ClassifyResult, svc.classify(body.points, body.tolerance, normal))

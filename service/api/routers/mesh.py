@@ -10,6 +10,7 @@ from ..deps import ServiceDep
 from ..examples import MESH, MESH_DISTANCE
 from ..problems import responses
 from ..schemas import MeshDistance, MeshDistanceRequest, MeshDistribution, MeshRequest
+from . import reply
 
 router = APIRouter(prefix="/v1/mesh", tags=["mesh"])
 
@@ -31,7 +32,7 @@ router = APIRouter(prefix="/v1/mesh", tags=["mesh"])
     responses=responses(400, 413, 422, 503),
 )
 def distribution(svc: ServiceDep, body: Annotated[MeshRequest, Body(openapi_examples=MESH)]):
-    return svc.mesh_distribution(body.vertices, body.corners, body.kind, body.m, body.normal)
+    return reply(MeshDistribution, svc.mesh_distribution(body.vertices, body.corners, body.kind, body.m, body.normal))
 
 
 @router.post(
@@ -47,4 +48,4 @@ def distribution(svc: ServiceDep, body: Annotated[MeshRequest, Body(openapi_exam
 )
 def distance(svc: ServiceDep, body: Annotated[MeshDistanceRequest, Body(openapi_examples=MESH_DISTANCE)]):
     meshes = [{"vertices": m.vertices, "corners": m.corners} for m in body.meshes]
-    return svc.mesh_distance(meshes, body.kind, body.m, body.normal)
+    return reply(MeshDistance, svc.mesh_distance(meshes, body.kind, body.m, body.normal))

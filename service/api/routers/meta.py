@@ -9,6 +9,7 @@ from fastapi import APIRouter, Path
 from ..deps import ServiceDep, StoreDep
 from ..problems import PROBLEMS, ProblemError, responses
 from ..schemas import Live, Meta, Ready
+from . import reply
 
 router = APIRouter(tags=["meta"])
 
@@ -37,7 +38,7 @@ async def livez():
 def readyz(store: StoreDep):
     store.retry()
     svc = store.require()
-    return {"status": "ready", "n_values": svc.n_values}
+    return reply(Ready, {"status": "ready", "n_values": svc.n_values})
 
 
 @router.get(
@@ -52,7 +53,7 @@ def readyz(store: StoreDep):
     responses=responses(503),
 )
 def meta(svc: ServiceDep):
-    return svc.meta()
+    return reply(Meta, svc.meta())
 
 
 @router.get(

@@ -10,6 +10,7 @@ from ..deps import ServiceDep
 from ..examples import KIND, N
 from ..problems import responses
 from ..schemas import StateGraph, StatesList
+from . import reply
 
 router = APIRouter(prefix="/v1/states", tags=["states"])
 
@@ -37,7 +38,7 @@ KindQuery = Annotated[
     responses=responses(404, 422, 503),
 )
 def list_states(svc: ServiceDep, n: NQuery, kind: KindQuery = "sn"):
-    return svc.states(n, kind)
+    return reply(StatesList, svc.states(n, kind))
 
 
 @router.get(
@@ -52,4 +53,4 @@ def list_states(svc: ServiceDep, n: NQuery, kind: KindQuery = "sn"):
     responses=responses(404, 422, 503),
 )
 def state_graph(svc: ServiceDep, n: NQuery, kind: KindQuery = "sn"):
-    return svc.state_graph(n, kind)
+    return reply(StateGraph, svc.state_graph(n, kind))

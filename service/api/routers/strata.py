@@ -11,6 +11,7 @@ from ..deps import ServiceDep
 from ..examples import SIGNS
 from ..problems import ProblemError, responses
 from ..schemas import Neighbors, Stratum
+from . import reply
 
 router = APIRouter(prefix="/v1/strata", tags=["strata"])
 
@@ -48,7 +49,7 @@ def _lookup(call, signs: str):
     responses=responses(404, 422, 503),
 )
 def get_stratum(svc: ServiceDep, signs: SignsPath):
-    return _lookup(svc.stratum, signs)
+    return reply(Stratum, _lookup(svc.stratum, signs))
 
 
 @router.get(
@@ -64,4 +65,4 @@ def get_stratum(svc: ServiceDep, signs: SignsPath):
     responses=responses(404, 422, 503),
 )
 def get_neighbors(svc: ServiceDep, signs: SignsPath):
-    return _lookup(svc.neighbors, signs)
+    return reply(Neighbors, _lookup(svc.neighbors, signs))

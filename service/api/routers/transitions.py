@@ -10,6 +10,7 @@ from ..deps import ServiceDep
 from ..examples import TRANSITIONS
 from ..problems import responses
 from ..schemas import Transition, TransitionRequest
+from . import reply
 
 router = APIRouter(prefix="/v1/transitions", tags=["transitions"])
 
@@ -38,7 +39,7 @@ router = APIRouter(prefix="/v1/transitions", tags=["transitions"])
     responses=responses(400, 404, 413, 422, 503),
 )
 def shortest(svc: ServiceDep, body: Annotated[TransitionRequest, Body(openapi_examples=TRANSITIONS)]):
-    return svc.shortest(
+    result = svc.shortest(
         body.source.model_dump(exclude_none=True),
         body.target.model_dump(exclude_none=True),
         over=body.over,
@@ -46,3 +47,4 @@ def shortest(svc: ServiceDep, body: Annotated[TransitionRequest, Body(openapi_ex
         avoid=body.avoid,
         avoid_states=[a.model_dump() for a in body.avoid_states or []],
     )
+    return reply(Transition, result)
