@@ -359,8 +359,9 @@ class Service:
         return {
             "n": n,
             "over": over,
-            "source": self._signs(atlas.codes[src], n),
-            "target": self._signs(tgt_state[1], n) if tgt_state else body["path"][-1]["signs"],
+            "source": body["path"][0]["signs"],
+            "target": body["path"][-1]["signs"],
+            "target_state": {"kind": tgt_state[0], "label": self._signs(tgt_state[1], n)} if tgt_state else None,
             "length": path.length,
             **body,
         }

@@ -213,11 +213,17 @@ class PathStep(BaseModel):
     crossed: Crossing | None = Field(description="the wall crossed to reach it; null for the start")
 
 
+class TargetState(BaseModel):
+    kind: str
+    label: str
+
+
 class Transition(BaseModel):
     n: int
     over: str
-    source: str
-    target: str
+    source: str = Field(description="the source stratum (over a state kind: its state's label)")
+    target: str = Field(description="where the path ends: the target stratum, the nearest member of the target state, or over a kind the target state")
+    target_state: TargetState | None = Field(description="the target state, when the target was given as one")
     length: int
     path: list[PathStep]
 

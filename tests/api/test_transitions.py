@@ -25,6 +25,7 @@ def test_flip_over_four_points(client):
         "over": "strata",
         "source": "++++",
         "target": "----",
+        "target_state": None,
         "length": 4,
         "path": [
             {"signs": "++++", "crossed": None},
@@ -66,7 +67,9 @@ def test_grasped_corners_to_a_state(client):
             "movable": [1, 2],
         },
     ).json()
-    assert body["source"] == "+++++--+++" and body["length"] >= 1
+    assert body["source"] == "+++++--+++" and body["length"] == 1
+    assert body["target_state"] == {"kind": "sn", "label": "+++++++---"}
+    assert body["target"] == body["path"][-1]["signs"] != "+++++++---"  # the nearest member, not the label
     last = client.get(f"/v1/strata/{body['target']}").json()
     assert last["states"]["sn"] == "+++++++---"
     for step in body["path"][1:]:
