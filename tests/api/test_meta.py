@@ -126,3 +126,16 @@ def test_server_never_writes_the_store(api_store_n5, copy_store):
         c.post("/v1/transitions/shortest", json={"source": {"signs": "++++"}, "target": {"signs": "----"}})
     assert hashlib.sha256(path.read_bytes()).hexdigest() == before
     assert sorted(p.name for p in path.parent.iterdir() if p.name.startswith(path.name)) == [path.name]
+
+
+def test_settings_from_environment(monkeypatch, svc):
+    monkeypatch.setenv("CLOTHSTRATA_MAX_POINTS", "5")
+    monkeypatch.setenv("CLOTHSTRATA_PORT", "9123")
+    settings = Settings()
+    assert settings.max_points == 5 and settings.port == 9123
+    from service.ops import Service
+
+    app = create_app(settings, service=Service({n: a.strat for n, a in svc.atlases.items()}, limits=settings.limits()))
+    with TestClient(app) as c:
+        r = c.post("/v1/classify", json={"points": [[0, 0], [1, 0], [0, 1], [1, 1], [2, 3], [5, 1]]})
+        assert r.status_code == 413 and r.json()["detail"] == "a configuration has at most 5 points; got 6"
