@@ -3,8 +3,9 @@
 The float path evaluates ``(xi-xk)(yj-yk) - (yi-yk)(xj-xk)`` in IEEE double precision and keeps
 its sign only where Shewchuk's a-priori bound (Robust Adaptive Floating-Point Geometric
 Predicates, 1997: ``|det| > (3 + 16 eps) eps (|left| + |right|)``) proves it right; every other
-triple (near-degenerate, overflowing or underflowing) is recomputed exactly with
-``fractions.Fraction`` from the floats as given. Integer input with |coordinate| < 2**30 is
+triple (near-degenerate, overflowing or underflowing) is recomputed exactly from the floats as
+given: vectorised with error-free transformations into a floating-point expansion, or with
+``fractions.Fraction`` for coordinates of extreme magnitude (beyond 2**+-200). Integer input with |coordinate| < 2**30 is
 computed exactly in int64 (no product overflows); larger integers go through Python integers.
 
 >>> orientation_signs([[0, 0], [1, 0], [0, 1]]).tolist()
@@ -91,6 +92,61 @@ def _det_signs_object(p: np.ndarray) -> np.ndarray:
     return np.vectorize(lambda v: (v > 0) - (v < 0), otypes=[np.int8])(det)
 
 
+def _two_sum(a, b):
+    s = a + b
+    bb = s - a
+    return s, (a - (s - bb)) + (b - bb)
+
+
+_SPLITTER = 134217729.0  # 2**27 + 1
+
+
+def _split(a):
+    c = _SPLITTER * a
+    hi = c - (c - a)
+    return hi, a - hi
+
+
+def _two_product(a, b):
+    p = a * b
+    ahi, alo = _split(a)
+    bhi, blo = _split(b)
+    return p, alo * blo - (((p - ahi * bhi) - alo * bhi) - ahi * blo)
+
+
+def _expansion_signs(ax, ay, bx, by, cx, cy) -> np.ndarray:
+    """Exact signs of (ax-cx)(by-cy) - (ay-cy)(bx-cx) for 1-D float arrays, vectorised.
+
+    Error-free transformations (Knuth's TwoSum, Dekker's TwoProduct) turn the determinant into
+    16 floats whose sum is exact; Shewchuk's grow-expansion makes them a nonoverlapping
+    expansion, whose sign is that of its largest nonzero component. Exact when no step
+    overflows or underflows, which holds for coordinates of magnitude in [2**-200, 2**200] or 0.
+    """
+    terms = []
+    d1, e1 = _two_sum(ax, -cx)
+    d2, e2 = _two_sum(by, -cy)
+    d3, e3 = _two_sum(ay, -cy)
+    d4, e4 = _two_sum(bx, -cx)
+    for (u, v), sign in (((d1, e1), (d2, e2)), 1.0), (((d3, e3), (d4, e4)), -1.0):
+        for x in u:
+            for y in v:
+                p, q = _two_product(x, y)
+                terms += [sign * p, sign * q]
+    expansion: list[np.ndarray] = []
+    for t in terms:
+        q = t
+        for i, e in enumerate(expansion):
+            q, expansion[i] = _two_sum(q, e)
+        expansion.append(q)
+    out = np.zeros(ax.shape, dtype=np.int8)
+    for e in expansion:  # increasing magnitude: the last nonzero component decides
+        out = np.where(e != 0, np.sign(e).astype(np.int8), out)
+    return out
+
+
+_EXP_LO, _EXP_HI = 2.0**-200, 2.0**200
+
+
 def _exact_sign(a, b, c) -> int:
     ax, ay, bx, by, cx, cy = (Fraction(float(v)) for v in (*a, *b, *c))
     det = (ax - cx) * (by - cy) - (ay - cy) * (bx - cx)
@@ -119,10 +175,16 @@ def orientation_signs(points) -> np.ndarray:
         sure = (np.abs(det) > CCW_ERRBOUND_A * detsum) & (detsum > _TINY) & np.isfinite(detsum)
     out = np.sign(det, where=sure, out=np.zeros(det.shape)).astype(np.int8)
     if not sure.all():
-        for idx in zip(*np.nonzero(~sure)):
-            *batch, t = idx
-            q = p[tuple(batch)]
-            out[idx] = _exact_sign(q[i[t]], q[j[t]], q[k[t]])
+        idx = np.nonzero(~sure)
+        six = np.stack([a[idx][:, 0], a[idx][:, 1], b[idx][:, 0], b[idx][:, 1], c[idx][:, 0], c[idx][:, 1]])
+        mag = np.abs(six)
+        safe = ((mag == 0) | ((mag >= _EXP_LO) & (mag <= _EXP_HI))).all(axis=0)
+        res = np.empty(six.shape[1], dtype=np.int8)
+        if safe.any():
+            res[safe] = _expansion_signs(*six[:, safe])
+        for r in np.nonzero(~safe)[0].tolist():  # extreme magnitudes: rational arithmetic
+            res[r] = _exact_sign(six[0:2, r], six[2:4, r], six[4:6, r])
+        out[idx] = res
     return out
 
 

@@ -108,3 +108,22 @@ def test_near_walls_by_distance():
     assert near_walls(pts, 0.0).tolist() == [False, False, False, False]
     with pytest.raises(InvalidInput):
         near_walls(pts, -1.0)
+
+
+def test_vectorised_exact_fallback_matches_fraction_on_hard_cases():
+    # many triples that the float filter cannot decide: exactly or nearly collinear, at mixed
+    # scales, with zeros among them; plus extreme magnitudes that take the rational path
+    rng = np.random.default_rng(5)
+    N = 4000
+    a = rng.normal(size=(N, 2)) * 10.0 ** rng.integers(-8, 9, size=(N, 1))
+    b = a + rng.normal(size=(N, 2)) * 10.0 ** rng.integers(-8, 9, size=(N, 1))
+    lam = rng.choice([0.5, 0.25, 2.0, -1.0, 3.0, 0.1], size=(N, 1))
+    c = a + lam * (b - a)
+    c[:, 1] += rng.integers(-2, 3, size=N) * np.spacing(c[:, 1])
+    P = np.stack([a, b, c], axis=1)
+    P[:50] *= 1e-250  # below 2**-200: rational fallback
+    P[50:100] *= 1e250
+    got = orientation_signs(P)[:, 0]
+    want = np.asarray([exact_oracle(P[r].tolist())[0] for r in range(N)])
+    assert (got == want).all()
+    assert (want == 0).sum() > 100 and (want != 0).sum() > 100
