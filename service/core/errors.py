@@ -7,6 +7,8 @@ __all__ = [
     "CoincidentPoints",
     "WitnessError",
     "NotRealisable",
+    "NotAStratum",
+    "NoPath",
 ]
 
 
@@ -41,3 +43,16 @@ class NotRealisable(InvalidInput):
 
 class WitnessError(ClothstrataError):
     """A stored or computed witness does not re-check with exact arithmetic."""
+
+
+class NotAStratum(ClothstrataError, LookupError):
+    """A code (or state label) that the stratification does not hold."""
+
+
+class NoPath(ClothstrataError):
+    """No sequence of allowed wall crossings joins the source to the target; ``reason`` says why."""
+
+    def __init__(self, message: str, reason: str, reachable: int):
+        super().__init__(message)
+        self.reason = reason
+        self.reachable = reachable

@@ -36,7 +36,7 @@ from itertools import combinations
 import networkx as nx
 import numpy as np
 
-from .errors import ClothstrataError, InvalidInput
+from .errors import InvalidInput, NoPath, NotAStratum
 from .model import Stratification
 from .signs import decode, decode_many, n_triples, to_string, triple_index, triples
 from .states import state_graph
@@ -50,19 +50,6 @@ __all__ = [
     "alignment",
     "internal_mask",
 ]
-
-
-class NotAStratum(ClothstrataError, LookupError):
-    """A code (or state label) that the stratification does not hold."""
-
-
-class NoPath(ClothstrataError):
-    """No sequence of allowed wall crossings joins the source to the target; ``reason`` says why."""
-
-    def __init__(self, message: str, reason: str, reachable: int):
-        super().__init__(message)
-        self.reason = reason
-        self.reachable = reachable
 
 
 def alignment(triple: tuple[int, int, int], middle: int) -> str:
