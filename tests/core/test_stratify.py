@@ -1,6 +1,9 @@
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st_
 
+from service.core.enumerate import enumerate_strata
 from service.core.errors import InvalidInput, WitnessError
 from service.core.model import state_kinds
 from service.core.orientation import integer_signs, orientation_signs
@@ -124,3 +127,21 @@ def test_s5_state_labels_are_the_papers():
 def test_bad_parameters(n, mode):
     with pytest.raises(InvalidInput):
         build_stratification(n, mode)
+
+
+_STRATA = {n: set(enumerate_strata(n).tolist()) for n in (3, 4, 5, 6)}
+
+
+@st_.composite
+def general_position(draw):
+    n = draw(st_.integers(min_value=3, max_value=6))
+    pts = draw(st_.lists(st_.tuples(st_.floats(-100, 100), st_.floats(-100, 100)), min_size=n, max_size=n))
+    return np.asarray(pts)
+
+
+@settings(max_examples=400, deadline=None)
+@given(general_position())
+def test_hypothesis_point_sets_classify_into_strata(pts):
+    s = orientation_signs(pts)
+    assume((s != 0).all())
+    assert encode_many(s[None])[0] in _STRATA[len(pts)]
