@@ -21,9 +21,10 @@ router = APIRouter(prefix="/v1", tags=["classify"])
     summary="Classify a configuration of points",
     description=(
         "Computes the exact sign of every orientation determinant d_ijk (exact for the float "
-        "values given: a float filter with a proven error bound, exact rational arithmetic where "
-        "it cannot decide). 3D points are projected onto the table plane z = 0 seen from above, "
-        "or onto the plane orthogonal to `normal`.\n\n"
+        "values given: a float filter with a proven error bound, and where it cannot decide an "
+        "exact evaluation (error-free float expansions, or rationals at extreme magnitudes)). "
+        "3D points are projected onto the table plane z = 0 seen from above, or onto the plane "
+        "orthogonal to `normal`.\n\n"
         "For 3 <= n <= the store's n_max the answer names the stratum and its states. A triple "
         "within `tolerance` of a wall (or exactly on one) is listed in `degenerate`, and "
         "`consistent` lists every stored stratum resolving those walls either way; `states` then "
