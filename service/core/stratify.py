@@ -178,8 +178,10 @@ def _paper_missed(s: Stratification) -> list[dict]:
 def verify_stratification(s: Stratification) -> None:
     """Re-check every witness of ``s`` with exact integer arithmetic (WitnessError if one fails)."""
     n = s.n
-    if len(s.codes) and not (np.diff(s.codes) > 0).all():
-        raise WitnessError(f"n={n}: strata codes are not strictly increasing")
+    if s.n_strata == 0:
+        raise WitnessError(f"n={n}: no strata")
+    if not (np.diff(s.codes) > 0).all():
+        raise WitnessError(f"n={n}: stratum codes are not strictly ascending")
     check_strata(s.codes, s.witnesses, n)
     if not valid_mask(decode_many(s.codes, n), n).all():
         raise WitnessError(f"n={n}: a stratum breaks a 4- or 5-point relation")

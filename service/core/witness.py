@@ -144,32 +144,49 @@ def middle_point(witness: np.ndarray, triple: tuple[int, int, int]) -> int:
 
 def check_strata(codes: np.ndarray, witnesses: np.ndarray, n: int) -> None:
     """WitnessError unless every witness realises exactly its stratum (exact integers)."""
-    _check_range(witnesses)
+    _check_range(witnesses, "stratum", n)
     bad = np.nonzero(~(integer_signs(witnesses) == decode_many(codes, n)).all(axis=1))[0]
     if len(bad):
-        raise WitnessError(f"n={n}: {len(bad)} stratum witnesses do not re-check, e.g. code {int(codes[bad[0]])}")
+        raise WitnessError(
+            f"n={n}: the witness of stratum {int(codes[bad[0]])} does not realise it "
+            f"({len(bad)} stratum witnesses do not re-check)"
+        )
 
 
 def check_walls(codes, a, b, pos, middle, walls: np.ndarray, n: int) -> None:
     """WitnessError unless every wall witness has exactly the crossed triple collinear, every
-    other sign as in both strata, the strata differ only there, and the middle point is right."""
-    _check_range(walls)
-    sa, sb = decode_many(codes[a], n), decode_many(codes[b], n)
+    other sign as in both strata, the strata differ only there (a < b), and the middle point
+    lies strictly between the other two. Vectorised, exact integers."""
+    _check_range(walls, "wall", n)
+    a, b, pos, middle = (np.asarray(x, dtype=np.int64) for x in (a, b, pos, middle))
+    if len(a) == 0:
+        return
+    if not (a < b).all():
+        raise WitnessError(f"n={n}: an adjacency has edge_a >= edge_b")
+    T = len(triples(n))
+    if not np.array_equal(codes[a] ^ codes[b], np.int64(1) << (T - 1 - pos)):
+        raise WitnessError(f"n={n}: an adjacency's strata do not differ in exactly its triple")
+    expect = decode_many(codes[a], n)
     rows = np.arange(len(a))
-    differ = sa != sb
-    only_pos = differ[rows, pos].all() and differ.sum(axis=1).max(initial=1) == 1
-    expect = sa.copy()
     expect[rows, pos] = 0
-    ok = (integer_signs(walls) == expect).all(axis=1)
-    if not only_pos or not ok.all():
-        k = int(np.nonzero(~ok)[0][0]) if not ok.all() else 0
-        raise WitnessError(f"n={n}: wall witness {k} does not re-check")
-    T = triples(n)
-    for e in range(len(a)):
-        if middle_point(walls[e], T[int(pos[e])]) != int(middle[e]):
-            raise WitnessError(f"n={n}: wall {e}: stored middle point is wrong")
+    bad = np.nonzero(~(integer_signs(walls) == expect).all(axis=1))[0]
+    if len(bad):
+        x = int(bad[0])
+        raise WitnessError(
+            f"n={n}: the wall witness between strata {int(codes[a[x]])} and {int(codes[b[x]])} "
+            "does not check"
+        )
+    tri = np.asarray(triples(n), dtype=np.int64)[pos]
+    is_mid = tri == middle[:, None]
+    if not is_mid.any(axis=1).all():
+        raise WitnessError(f"n={n}: an adjacency's middle point is not in its triple")
+    others = np.sort(np.where(is_mid, -1, tri), axis=1)[:, 1:]
+    w = walls.astype(object)  # Python integers: no overflow in the dot product
+    pm, p0, p1 = w[rows, middle], w[rows, others[:, 0]], w[rows, others[:, 1]]
+    if not all(v < 0 for v in ((p0 - pm) * (p1 - pm)).sum(axis=1).tolist()):
+        raise WitnessError(f"n={n}: an adjacency's middle point is not between the other two")
 
 
-def _check_range(w: np.ndarray) -> None:
+def _check_range(w: np.ndarray, name: str, n: int) -> None:
     if w.size and int(np.abs(w).max()) >= COORD_LIMIT:
-        raise WitnessError("a witness coordinate is out of range (|x| >= 2**31)")
+        raise WitnessError(f"n={n}: a {name} witness has a coordinate of 2**31 or more")
