@@ -1,0 +1,68 @@
+"""Request and response bodies of the API (pydantic), strict at the edge: one module per concern.
+
+Numbers are strict: a boolean or a string is never a number, NaN and infinity are refused, and
+an integer coordinate must satisfy |x| <= 2**53 so that it is represented exactly. Every list of
+points has rows of one length (2 or 3). Counts beyond the documented limits are 413, checked by
+the operations (``service.ops.Limits``), not here, so that they are not reported as 422.
+
+Shared field types live in :mod:`.common`; a new concern adds its own module and re-exports
+its public models here.
+"""
+
+from .classify import ClassifyBatch, ClassifyRequest, ClassifyResult
+from .common import Coord, Normal, Point, Signs, Strict, StrictInt, Tolerance
+from .mesh import (
+    MeshBody,
+    MeshDistance,
+    MeshDistanceRequest,
+    MeshDistribution,
+    MeshRequest,
+)
+from .meta import Live, Meta, Ready
+from .states import StateGraph, StateItem, StatesList
+from .strata import NeighborItem, Neighbors, Stratum
+from .transitions import (
+    Crossing,
+    PathStep,
+    SourceSpec,
+    StateRef,
+    TargetSpec,
+    TargetState,
+    Transition,
+    TransitionRequest,
+)
+
+__all__ = [
+    "Coord",
+    "Normal",
+    "Point",
+    "Signs",
+    "Strict",
+    "StrictInt",
+    "Tolerance",
+    "ClassifyRequest",
+    "ClassifyResult",
+    "ClassifyBatch",
+    "Stratum",
+    "NeighborItem",
+    "Neighbors",
+    "SourceSpec",
+    "TargetSpec",
+    "StateRef",
+    "TransitionRequest",
+    "Crossing",
+    "PathStep",
+    "TargetState",
+    "Transition",
+    "StateItem",
+    "StatesList",
+    "StateGraph",
+    "MeshBody",
+    "MeshRequest",
+    "MeshDistribution",
+    "MeshDistanceRequest",
+    "MeshDistance",
+    "Meta",
+    "Live",
+    "Ready",
+]

@@ -1,0 +1,46 @@
+"""Bodies of the classify route: one configuration or a batch."""
+
+from __future__ import annotations
+
+from pydantic import BaseModel, Field, model_validator
+
+from .common import Normal, Point, Strict, Tolerance, same_dim
+from .strata import Stratum
+
+__all__ = ["ClassifyRequest", "ClassifyResult", "ClassifyBatch"]
+
+
+class ClassifyRequest(Strict):
+    """One configuration (`points`) or a batch (`configurations`); points are p1..pn in order."""
+
+    points: list[Point] | None = Field(default=None, description="the configuration p1..pn")
+    configurations: list[list[Point]] | None = Field(default=None, description="a batch of configurations")
+    tolerance: Tolerance = 0.0
+    normal: Normal | None = None
+
+    @model_validator(mode="after")
+    def _one(self):
+        if (self.points is None) == (self.configurations is None):
+            raise ValueError("give exactly one of 'points' and 'configurations'")
+        if self.points is not None:
+            same_dim(self.points, "points")
+        for i, c in enumerate(self.configurations or []):
+            same_dim(c, f"configurations[{i}]")
+        return self
+
+
+class ClassifyResult(BaseModel):
+    n: int
+    signs: str = Field(description="exact signs; `0` marks an exactly collinear triple")
+    degenerate: list[list[int]] = Field(description="triples (1-based) on a wall or within tolerance of one")
+    stored: bool = Field(description="whether the store holds strata of this n")
+    stratum: Stratum | None = Field(description="the stratum, when no triple is degenerate and n is stored")
+    consistent: list[str] = Field(description="stored strata agreeing with every non-degenerate sign (capped)")
+    consistent_count: int
+    states: dict[str, str] = Field(description="kind -> state label, where every consistent stratum agrees")
+    valid: bool | None = Field(description="the signs pass every 4- and 5-point relation (n <= 12)")
+    note: str | None
+
+
+class ClassifyBatch(BaseModel):
+    results: list[ClassifyResult]

@@ -1,0 +1,29 @@
+"""Bodies of the strata routes: a stratum and its neighbours."""
+
+from __future__ import annotations
+
+from pydantic import BaseModel, Field
+
+__all__ = ["Stratum", "NeighborItem", "Neighbors"]
+
+
+class Stratum(BaseModel):
+    n: int
+    signs: str
+    minus_count: int = Field(description="Hamming distance from sigma*, the all-`+` stratum")
+    degree: int = Field(description="number of adjacent strata")
+    internal: bool = Field(description="some point lies inside the triangle of three others")
+    witness: list[list[int]] = Field(description="an integer configuration realising exactly these signs")
+    states: dict[str, str] = Field(description="kind -> label of the state containing the stratum")
+
+
+class NeighborItem(BaseModel):
+    signs: str
+    triple: list[int] = Field(description="the crossed wall: d_ijk changes sign (1-based, i<j<k)")
+    alignment: str = Field(description="`i-j-k`: on the wall p_j lies between p_i and p_k (appendix A)")
+    witness: list[list[int]] = Field(description="exactly this triple collinear, every other sign as in both strata")
+
+
+class Neighbors(BaseModel):
+    signs: str
+    neighbors: list[NeighborItem]

@@ -1,0 +1,97 @@
+"""Bodies of the shortest-transition route."""
+
+from __future__ import annotations
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from .common import Normal, Point, Signs, Strict, StrictInt, same_dim
+
+__all__ = ["SourceSpec", "TargetSpec", "StateRef", "TransitionRequest", "Crossing", "PathStep", "TargetState", "Transition"]
+
+
+class SourceSpec(Strict):
+    """A stratum by its signs, or a configuration (which must not lie on a wall)."""
+
+    signs: Signs | None = None
+    points: list[Point] | None = None
+    normal: Normal | None = None
+
+    @model_validator(mode="after")
+    def _one(self):
+        if (self.signs is None) == (self.points is None):
+            raise ValueError("give exactly one of 'signs' and 'points'")
+        if self.points is not None:
+            same_dim(self.points, "points")
+        return self
+
+
+class TargetSpec(Strict):
+    """A stratum (`signs`), a configuration (`points`), or a state (`state` label and `kind`)."""
+
+    signs: Signs | None = None
+    points: list[Point] | None = None
+    normal: Normal | None = None
+    state: Signs | None = Field(default=None, description="a state label: the nearest member is the target")
+    kind: str | None = Field(default=None, max_length=64, description="the state's kind (default: `over`, else `sn`)")
+
+    @model_validator(mode="after")
+    def _one(self):
+        given = [x is not None for x in (self.signs, self.points, self.state)]
+        if sum(given) != 1:
+            raise ValueError("give exactly one of 'signs', 'points' and 'state'")
+        if self.kind is not None and self.state is None:
+            raise ValueError("'kind' goes with 'state'")
+        if self.points is not None:
+            same_dim(self.points, "points")
+        return self
+
+
+class StateRef(Strict):
+    label: Signs
+    kind: str | None = Field(default=None, max_length=64, description="default: `over`, else `sn`")
+
+
+class TransitionRequest(Strict):
+    source: SourceSpec
+    target: TargetSpec
+    over: str = Field(default="strata", max_length=64, description="`strata`, or a state kind to search its quotient graph")
+    movable: list[StrictInt] | None = Field(
+        default=None, max_length=64, description="points (1-based) allowed to move: every crossing's triple contains one"
+    )
+    avoid: list[Signs] | None = Field(
+        default=None, max_length=1_000, description="strata (or, over a state kind, state labels) the path may not visit"
+    )
+    avoid_states: list[StateRef] | None = Field(
+        default=None, max_length=1_000, description="states whose strata the path may not visit (over a kind: states of that kind)"
+    )
+
+
+class Crossing(BaseModel):
+    triple: list[int]
+    alignment: str
+    movers: list[int] = Field(description="points of the triple allowed to move (any one of them can cross)")
+    witness: list[list[int]]
+    from_: str = Field(alias="from", description="the stratum left (over a state kind: a member of the previous state)")
+    to: str = Field(description="the stratum entered")
+
+    model_config = ConfigDict(populate_by_name=True)
+
+
+class PathStep(BaseModel):
+    signs: str = Field(description="the stratum (or state label) reached")
+    crossed: Crossing | None = Field(description="the wall crossed to reach it; null for the start")
+
+
+class TargetState(BaseModel):
+    kind: str
+    label: str
+
+
+class Transition(BaseModel):
+    n: int
+    over: str
+    source: str = Field(description="the source stratum (over a state kind: its state's label)")
+    target: str = Field(description="where the path ends: the target stratum, the nearest member of the target state, or over a kind the target state")
+    target_state: TargetState | None = Field(description="the target state, when the target was given as one")
+    length: int
+    path: list[PathStep]

@@ -1,0 +1,30 @@
+"""The query operations of clothstrata, in process: what the HTTP API serves, without HTTP.
+
+A notebook opens the store once and asks the same questions the routes answer; every method
+returns plain JSON-ready values (dicts, lists, strings, numbers) with the same shape as the API's
+bodies, and raises the core's exceptions (``service.core.errors``, ``service.core.graph``) or
+:class:`NotStored` / :class:`PayloadTooLarge` from here, which the API maps to problem+json.
+
+>>> from service.ops import Service                                     # doctest: +SKIP
+>>> svc = Service.from_store("data/clothstrata.sqlite")                 # doctest: +SKIP
+>>> svc.classify([[0, 0], [4, 0], [4, 3], [0, 3]])["signs"]             # doctest: +SKIP
+'++++'
+"""
+
+from .base import Limits, NotStored, PayloadTooLarge, describe_kind
+from .classify import ClassifyOps
+from .mesh import MeshOps
+from .meta import MetaOps
+from .states import StateOps
+from .strata import StrataOps
+from .transitions import TransitionOps
+
+__all__ = ["Service", "Limits", "NotStored", "PayloadTooLarge", "describe_kind"]
+
+
+class Service(StrataOps, ClassifyOps, TransitionOps, StateOps, MeshOps, MetaOps):
+    """Every query over a set of stratifications (one per n), loaded once.
+
+    A thin facade: each concern lives in its own module of :mod:`service.ops` as a mixin over
+    :class:`~service.ops.base.ServiceBase` (the loaded atlases, limits and lookups).
+    """

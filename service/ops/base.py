@@ -1,0 +1,170 @@
+"""What every operation shares: the loaded atlases, limits, lookups and the errors of ops."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from math import comb
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..core.chirotope import find_violation
+from ..core.errors import ClothstrataError, InvalidInput, NotRealisable
+from ..core.graph import Atlas, NotAStratum
+from ..core.model import KIND_DESCRIPTIONS, Stratification
+from ..core.signs import encode, from_string, n_from_length, triples
+
+__all__ = ["ServiceBase", "Limits", "NotStored", "PayloadTooLarge", "describe_kind"]
+
+
+class NotStored(ClothstrataError, LookupError):
+    """The store holds no stratification for this n (or no such stratum)."""
+
+
+class PayloadTooLarge(ClothstrataError):
+    """A request beyond the documented limits (vertices, points, configurations)."""
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Documented maxima of one request (the API answers 413 beyond them)."""
+
+    max_points: int = 64
+    max_configurations: int = 10_000
+    max_vertices: int = 200_000
+    max_meshes: int = 64
+    max_consistent: int = 1_000
+
+
+def describe_kind(kind: str) -> str:
+    """The text of :data:`KIND_DESCRIPTIONS` for a concrete kind name (``gamma_mn_4``...)."""
+    if kind in KIND_DESCRIPTIONS:
+        return KIND_DESCRIPTIONS[kind]
+    base, _, m = kind.rpartition("_")
+    template = KIND_DESCRIPTIONS.get(base + "_{m}", "")
+    return template.replace("p1..pm", f"p1..p{m}").replace("(m,n)", f"({m},n)").replace("(n,m)", f"(n,{m})")
+
+
+class ServiceBase:
+    """Every query over a set of stratifications (one per n), loaded once."""
+
+    def __init__(
+        self,
+        strata: Mapping[int, Stratification],
+        build_info: Mapping[str, Any] | None = None,
+        limits: Limits | None = None,
+    ):
+        if not strata:
+            raise InvalidInput("a service needs at least one stratification")
+        self.atlases = {int(n): Atlas(s) for n, s in sorted(strata.items())}
+        self.build_info = dict(build_info or {})
+        self.limits = limits or Limits()
+
+    @classmethod
+    def from_store(cls, url_or_path=None, limits: Limits | None = None) -> "ServiceBase":
+        """Open the store read-only, verify it, load every n, close it."""
+        from ..store.read import open_store
+
+        reader = open_store(url_or_path, verify=False)
+        try:
+            reader.check()  # schema version, row counts, content sha256
+            strata = {n: reader.load(n) for n in reader.n_values()}
+            info = reader.build_info()
+        finally:
+            reader.close()
+        return cls(strata, info, limits)
+
+    @property
+    def n_values(self) -> list[int]:
+        return list(self.atlases)
+
+    @property
+    def n_max(self) -> int:
+        return max(self.atlases)
+
+    def atlas(self, n: int) -> Atlas:
+        try:
+            return self.atlases[n]
+        except KeyError:
+            raise NotStored(f"no stored stratification for n={n}; the store holds {self._held()}") from None
+
+    def _held(self) -> str:
+        ns = self.n_values
+        if ns == list(range(ns[0], ns[-1] + 1)):
+            return f"n = {ns[0]}..{ns[-1]}"
+        return "n in {" + ", ".join(map(str, ns)) + "}"
+
+    @staticmethod
+    def _signs(code: int, n: int) -> str:
+        return _code_string(int(code), comb(n, 3))
+
+    def _states_of(self, atlas: Atlas, index: int) -> dict[str, str]:
+        return {k: self._signs(v[index], atlas.n) for k, v in atlas.strat.states.items()}
+
+    def _stratum_body(self, atlas: Atlas, index: int) -> dict:
+        code = int(atlas.codes[index])
+        return {
+            "n": atlas.n,
+            "signs": self._signs(code, atlas.n),
+            "minus_count": code.bit_count(),
+            "degree": atlas.degree(index),
+            "internal": bool(atlas.internal[index]),
+            "witness": np.asarray(atlas.strat.witnesses[index]).tolist(),
+            "states": self._states_of(atlas, index),
+        }
+
+    def lookup(self, signs: str) -> tuple[Atlas, int]:
+        """(atlas, index) of a ``+``/``-`` string; InvalidSigns, NotRealisable or NotStored."""
+        s = from_string(signs)
+        n = n_from_length(s.size)
+        violation = find_violation(s) if n <= 12 else None
+        if violation is not None:
+            raise NotRealisable(
+                f"{signs} is no configuration of {n} points: {violation.message}",
+                violation.subset,
+                violation.relation,
+            )
+        if n not in self.atlases:
+            raise NotStored(
+                f"no stored stratum for n={n}: the store holds {self._held()}"
+                + ("; the signs pass every 4- and 5-point relation" if n <= 12 else "")
+            )
+        atlas = self.atlases[n]
+        index = atlas.strat.index_of(encode(s))
+        if index < 0:
+            raise NotAStratum(f"{signs} is not a stratum of the {atlas.strat.mode} store for n={n}")
+        return atlas, index
+
+    def _kind(self, n: int, kind: str) -> Atlas:
+        atlas = self.atlas(n)
+        if kind not in atlas.strat.states:
+            raise InvalidInput(f"unknown state kind {kind!r} for n={n}; kinds: {', '.join(atlas.strat.states)}")
+        return atlas
+
+    @staticmethod
+    def _code_for(signs: str, n: int, where: str) -> int:
+        s = from_string(signs)
+        if s.size != len(triples(n)):
+            raise InvalidInput(f"{where}: {signs!r} has {s.size} signs; the source has n={n} ({len(triples(n))} signs)")
+        return encode(s)
+
+
+
+_TO_SIGNS = str.maketrans("01", "+-")
+
+
+@lru_cache(maxsize=4096)
+def _code_string(code: int, length: int) -> str:
+    """The ``+``/``-`` string of a code (first sign = most significant bit)."""
+    return format(code, f"0{length}b").translate(_TO_SIGNS)
+
+
+
+
+def _corners_ok(corners, n_vertices: int) -> bool:
+    try:
+        c = [int(x) for x in corners]
+    except (TypeError, ValueError):
+        return False
+    return len(c) == 4 and len(set(c)) == 4 and all(0 <= x < n_vertices for x in c)

@@ -1,0 +1,149 @@
+"""Shortest wall-crossing sequences between strata or to states."""
+
+from __future__ import annotations
+
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from ..core.errors import (
+    InvalidInput,
+)
+from ..core.graph import Atlas, NotAStratum, Path
+from .base import NotStored, ServiceBase
+
+__all__ = ["TransitionOps"]
+
+
+class TransitionOps(ServiceBase):
+    def _endpoint(self, spec: Mapping, role: str) -> tuple[Atlas, int]:
+        if "signs" in spec and spec["signs"] is not None:
+            return self.lookup(spec["signs"])
+        if "points" in spec and spec["points"] is not None:
+            c = self.classify(spec["points"], 0.0, spec.get("normal"))
+            if c["stratum"] is None:
+                if c["degenerate"]:
+                    walls = ", ".join("".join(map(str, t)) for t in c["degenerate"])
+                    raise InvalidInput(f"the {role} configuration lies on a wall (collinear: {walls})")
+                raise NotStored(f"the {role} configuration has n={c['n']}: {c['note']}")
+            return self.lookup(c["signs"])
+        raise InvalidInput(f"the {role} needs 'signs' or 'points'")
+
+    def shortest(
+        self,
+        source: Mapping,
+        target: Mapping,
+        over: str = "strata",
+        movable: Sequence[int] | None = None,
+        avoid: Sequence[str] | None = None,
+        avoid_states: Sequence[Mapping] | None = None,
+    ) -> dict:
+        """A shortest sequence of wall crossings (see the API docs for the shapes)."""
+        atlas, src = self._endpoint(source, "source")
+        n = atlas.n
+        mov = None
+        if movable is not None:
+            bad = [p for p in movable if not 1 <= p <= n]
+            if bad or not movable:
+                raise InvalidInput(f"movable points are labels 1..{n}; got {list(movable)}")
+            mov = sorted({p - 1 for p in movable})
+        if over != "strata" and over not in atlas.strat.states:
+            raise InvalidInput(f"'over' is 'strata' or a state kind of n={n}: {', '.join(atlas.strat.states)}")
+        kind = over if over != "strata" else None
+        tgt_state = None
+        if "state" in target and target["state"] is not None:
+            tkind = target.get("kind") or kind or "sn"
+            if kind is not None and tkind != kind:
+                raise InvalidInput(f"the target state is of kind {tkind!r} but the search is over {kind!r}")
+            if tkind not in atlas.strat.states:
+                raise InvalidInput(f"unknown state kind {tkind!r} for n={n}; kinds: {', '.join(atlas.strat.states)}")
+            tgt_state = (tkind, self._code_for(target["state"], n, "the target state"))
+            targets = atlas.members(tkind, tgt_state[1])
+        else:
+            tatlas, tgt = self._endpoint(target, "target")
+            if tatlas.n != n:
+                raise InvalidInput(f"source and target have different n ({n} and {tatlas.n})")
+            targets = np.asarray([tgt])
+        avoid_idx = self._avoided(atlas, kind, avoid or [], avoid_states or [])
+        opts = dict(movable=mov, avoid=avoid_idx)
+        if kind is None:
+            path = atlas.shortest_path(src, targets, **opts)
+            body = self._strata_path(atlas, path, mov)
+        else:
+            of = atlas.state_of(kind)
+            t = of[targets[0]] if tgt_state is None else atlas.state_index(kind, tgt_state[1])
+            path = atlas.shortest_state_path(kind, int(of[src]), int(t), **opts)
+            body = self._state_path(atlas, kind, path, mov)
+        return {
+            "n": n,
+            "over": over,
+            "source": body["path"][0]["signs"],
+            "target": body["path"][-1]["signs"],
+            "target_state": {"kind": tgt_state[0], "label": self._signs(tgt_state[1], n)} if tgt_state else None,
+            "length": path.length,
+            **body,
+        }
+
+    def _avoided(self, atlas: Atlas, kind: str | None, avoid: Sequence[str], states: Sequence[Mapping]) -> list[int]:
+        """Node indices (strata, or states of ``kind``) that a path may not visit."""
+        n = atlas.n
+        out: set[int] = set()
+        for i, a in enumerate(avoid):
+            code = self._code_for(a, n, f"avoid[{i}]")
+            try:
+                out.add(atlas.index_of(code) if kind is None else atlas.state_index(kind, code))
+            except NotAStratum as exc:
+                raise InvalidInput(f"avoid[{i}]: {exc}") from None
+        for i, ref in enumerate(states):
+            skind = ref.get("kind") or kind or "sn"
+            if kind is not None and skind != kind:
+                raise InvalidInput(f"avoid_states[{i}] is of kind {skind!r} but the search is over {kind!r}")
+            if skind not in atlas.strat.states:
+                raise InvalidInput(f"avoid_states[{i}]: unknown state kind {skind!r} for n={n}")
+            code = self._code_for(ref["label"], n, f"avoid_states[{i}]")
+            try:
+                if kind is None:
+                    out.update(atlas.members(skind, code).tolist())
+                else:
+                    out.add(atlas.state_index(kind, code))
+            except NotAStratum as exc:
+                raise InvalidInput(f"avoid_states[{i}]: {exc}") from None
+        return sorted(out)
+
+    def _crossing(self, atlas: Atlas, edge: int, mov) -> dict:
+        triple = atlas.edge_triple(edge)
+        return {
+            "triple": [p + 1 for p in triple],
+            "alignment": atlas.edge_alignment(edge),
+            "movers": [p + 1 for p in triple if mov is None or p in mov],
+            "witness": np.asarray(atlas.strat.edge_witness[edge]).tolist(),
+        }
+
+    def _strata_path(self, atlas: Atlas, path: Path, mov) -> dict:
+        steps = []
+        for (prev, _), (node, edge) in zip([(-1, -1)] + path.steps[:-1], path.steps):
+            crossed = None
+            if edge >= 0:
+                crossed = self._crossing(atlas, edge, mov)
+                crossed["from"] = self._signs(atlas.codes[prev], atlas.n)
+                crossed["to"] = self._signs(atlas.codes[node], atlas.n)
+            steps.append({"signs": self._signs(atlas.codes[node], atlas.n), "crossed": crossed})
+        return {"path": steps}
+
+    def _state_path(self, atlas: Atlas, kind: str, path: Path, mov) -> dict:
+        labels, of = atlas.state_labels(kind), atlas.state_of(kind)
+        steps = []
+        prev = None
+        for node, edge in path.steps:
+            crossed = None
+            if edge >= 0:
+                a, b = int(atlas.strat.edge_a[edge]), int(atlas.strat.edge_b[edge])
+                if of[a] != prev:
+                    a, b = b, a
+                crossed = self._crossing(atlas, edge, mov)
+                crossed["from"] = self._signs(atlas.codes[a], atlas.n)
+                crossed["to"] = self._signs(atlas.codes[b], atlas.n)
+            steps.append({"signs": self._signs(labels[node], atlas.n), "crossed": crossed})
+            prev = node
+        return {"path": steps}
+
