@@ -202,22 +202,23 @@ def coincident_pairs(points) -> list[tuple[int, int]]:
 
 
 def near_walls(points, tolerance: float) -> np.ndarray:
-    """(C(n,3),) bool: triples with a point within ``tolerance`` of the line through the others.
+    """(..., C(n,3)) bool: triples with a point within ``tolerance`` of the line through the others.
 
-    The distance of p_k from line p_i p_j is |d_ijk| / |p_i - p_j|; a triple is near a wall when
-    the smallest of its three point-line distances is <= tolerance. Exactly collinear triples
-    are always near. Computed in floats: ``tolerance`` is a user's margin, not an exact test.
+    ``points`` is one configuration (n, 2) or a stack (..., n, 2). The distance of p_k from line
+    p_i p_j is |d_ijk| / |p_i - p_j|; a triple is near a wall when the smallest of its three
+    point-line distances is <= tolerance. Exactly collinear triples are always near. Computed in
+    floats: ``tolerance`` is a user's margin, not an exact test.
     """
     p = _as_points(points).astype(np.float64)
-    if p.ndim != 2:
-        raise InvalidInput("near_walls takes one configuration of shape (n, 2)")
     if not (tolerance >= 0 and np.isfinite(tolerance)):
         raise InvalidInput("tolerance must be a finite number >= 0")
-    i, j, k = _index_arrays(p.shape[0])
-    a, b, c = p[i], p[j], p[k]
-    det = np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+    i, j, k = _index_arrays(p.shape[-2])
+    a, b, c = p[..., i, :], p[..., j, :], p[..., k, :]
+    det = np.abs(
+        (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0])
+    )
     longest = np.maximum.reduce(
-        [np.hypot(*(b - a).T), np.hypot(*(c - a).T), np.hypot(*(c - b).T)]
+        [np.hypot(*np.moveaxis(b - a, -1, 0)), np.hypot(*np.moveaxis(c - a, -1, 0)), np.hypot(*np.moveaxis(c - b, -1, 0))]
     )
     with np.errstate(divide="ignore", invalid="ignore"):
         dist = np.where(longest > 0, det / longest, 0.0)

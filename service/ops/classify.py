@@ -27,6 +27,39 @@ from .base import PayloadTooLarge, ServiceBase
 
 __all__ = ["ClassifyOps"]
 
+_ANSWER_CACHE_MAX = 1 << 17
+
+
+def _shape_groups(configurations: Sequence):
+    """(rows, (B, n, d) float64 array) per group of configurations of one shape; configurations
+    that are no rectangular array of numbers are left out (:meth:`classify` reports them).
+    Integer arrays are left out too: :meth:`classify` keeps them exact beyond 2**53."""
+    if isinstance(configurations, np.ndarray):
+        if configurations.dtype.kind != "f":
+            return
+    elif any(isinstance(c, np.ndarray) and c.dtype.kind != "f" for c in configurations):
+        return
+    try:
+        arr = np.asarray(configurations, dtype=np.float64)
+        if arr.ndim == 3:
+            yield np.arange(arr.shape[0]), arr
+            return
+    except (ValueError, TypeError):
+        pass
+    groups: dict[tuple, list[int]] = {}
+    for i, c in enumerate(configurations):
+        try:
+            groups.setdefault((len(c), len(c[0])), []).append(i)
+        except (TypeError, IndexError, KeyError):
+            continue
+    for rows in groups.values():
+        try:
+            arr = np.asarray([configurations[i] for i in rows], dtype=np.float64)
+        except (ValueError, TypeError):
+            continue
+        if arr.ndim == 3:
+            yield np.asarray(rows), arr
+
 
 class ClassifyOps(ServiceBase):
     def _points(self, points, normal=None) -> np.ndarray:
@@ -109,19 +142,110 @@ class ClassifyOps(ServiceBase):
         return out
 
     def classify_many(self, configurations: Sequence, tolerance: float = 0.0, normal=None) -> list[dict]:
-        """:meth:`classify` for each configuration; errors name the configuration's index."""
+        """:meth:`classify` for each configuration; errors name the configuration's index.
+
+        Vectorised: see :meth:`classify_keys`; every answer is a fresh dict.
+        """
+        return [
+            self._answer_copy(self.stratum_answer(*r)) if isinstance(r, tuple) else r
+            for r in self.classify_keys(configurations, tolerance, normal)
+        ]
+
+    def stratum_answer(self, n: int, index: int) -> dict:
+        """The :meth:`classify` answer of a configuration lying in stored stratum ``index``.
+
+        Cached per (n, index) and shared: treat it as read-only.
+        """
+        cache = self.__dict__.setdefault("_stratum_answers", {})
+        key = (n, index)
+        hit = cache.get(key)
+        if hit is None:
+            atlas = self.atlases[n]
+            body = self._stratum_body(atlas, index)
+            hit = {
+                "n": n,
+                "signs": body["signs"],
+                "degenerate": [],
+                "stored": True,
+                "stratum": body,
+                "consistent": [body["signs"]],
+                "consistent_count": 1,
+                "states": body["states"],
+                "valid": True,
+                "note": None,
+            }
+            if len(cache) < _ANSWER_CACHE_MAX:
+                cache[key] = hit
+        return hit
+
+    @staticmethod
+    def _answer_copy(a: dict) -> dict:
+        st = a["stratum"]
+        states = dict(st["states"])
+        stratum = {**st, "witness": [list(w) for w in st["witness"]], "states": states}
+        return {**a, "degenerate": [], "stratum": stratum, "consistent": list(a["consistent"]), "states": states}
+
+    def classify_keys(self, configurations: Sequence, tolerance: float = 0.0, normal=None) -> list:
+        """The batch behind :meth:`classify_many`: per configuration, ``(n, index)`` when it lies
+        in stored stratum ``index`` (its answer is :meth:`stratum_answer`), else the answer dict.
+
+        Configurations of one shape are classified at once (exact signs, coincidence check,
+        stratum lookup); those needing more (a wall or near one, an n beyond the store, any
+        error) take :meth:`classify` one by one, in index order, so the first failing
+        configuration's error is raised, prefixed with ``configurations[i]``.
+        """
         if len(configurations) > self.limits.max_configurations:
             raise PayloadTooLarge(
                 f"a batch has at most {self.limits.max_configurations} configurations; got {len(configurations)}"
             )
-        out = []
-        for i, pts in enumerate(configurations):
-            try:
-                out.append(self.classify(pts, tolerance, normal))
-            except ClothstrataError as exc:
-                exc.args = (f"configurations[{i}]: {exc.args[0]}",) + exc.args[1:]
-                raise
+        out: list = [None] * len(configurations)
+        ok_tolerance = isinstance(tolerance, (int, float)) and np.isfinite(tolerance) and tolerance >= 0
+        if ok_tolerance:
+            for rows, arr in _shape_groups(configurations):
+                for r, key in zip(rows.tolist(), self._keys_of(arr, tolerance, normal)):
+                    out[r] = key
+        for i, r in enumerate(out):
+            if r is None:
+                try:
+                    out[i] = self.classify(configurations[i], tolerance, normal)
+                except ClothstrataError as exc:
+                    exc.args = (f"configurations[{i}]: {exc.args[0]}",) + exc.args[1:]
+                    raise
         return out
+
+    def _keys_of(self, arr: np.ndarray, tolerance: float, normal) -> list:
+        """(n, index) per configuration of a (B, n, d) float array, None where :meth:`classify`
+        must decide (an error, a wall or near one, no stored stratum)."""
+        b, n, d = arr.shape
+        none = [None] * b
+        if n not in self.atlases or n > self.limits.max_points or d not in (2, 3):
+            return none
+        if d == 2:
+            if normal is not None:
+                return none
+            q = arr
+        elif normal is None:
+            q = arr[..., :2]
+        else:
+            nrm = np.asarray(normal, dtype=np.float64)
+            if nrm.shape == (3,) and nrm[0] == 0 and nrm[1] == 0 and nrm[2] > 0:
+                q = arr[..., :2]
+            else:  # the same projection as classify, one configuration at a time
+                try:
+                    q = np.stack([project(c, normal) for c in arr])
+                except ClothstrataError:
+                    return none
+        fine = np.isfinite(arr).all(axis=(1, 2))
+        q = np.where(fine[:, None, None], q, 0.0)
+        a, c = np.triu_indices(n, 1)
+        fine &= ~(q[:, a, :] == q[:, c, :]).all(axis=2).any(axis=1)  # coincident points
+        s = orientation_signs(q)
+        fine &= (s != 0).all(axis=1)
+        if tolerance > 0:
+            fine &= ~near_walls(q, tolerance).any(axis=1)
+        index = self.atlases[n].indices_of(encode_many(s))
+        fine &= index >= 0
+        return [(n, int(x)) if f else None for f, x in zip(fine.tolist(), index.tolist())]
 
     def classify_array(self, points: np.ndarray) -> dict[str, np.ndarray]:
         """Vectorised exact classification of a (B, n, 2) array, for notebooks and benchmarks.

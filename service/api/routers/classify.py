@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 from typing import Annotated
+from weakref import WeakKeyDictionary
 
 from fastapi import APIRouter, Body
+from fastapi.responses import Response
 
 from ..deps import ServiceDep
 from ..examples import CLASSIFY
 from ..problems import responses
 from ..schemas import ClassifyBatch, ClassifyRequest, ClassifyResult
-from . import reply
+from . import _adapter, reply
 
 router = APIRouter(prefix="/v1", tags=["classify"])
 
@@ -38,5 +40,26 @@ router = APIRouter(prefix="/v1", tags=["classify"])
 def classify(svc: ServiceDep, body: Annotated[ClassifyRequest, Body(openapi_examples=CLASSIFY)]):
     normal = body.normal
     if body.configurations is not None:
-        return reply(ClassifyBatch, {"results": svc.classify_many(body.configurations, body.tolerance, normal)})
+        return _batch_reply(svc, svc.classify_keys(body.configurations, body.tolerance, normal))
     return reply(ClassifyResult, svc.classify(body.points, body.tolerance, normal))
+
+
+# per service: (n, stratum index) -> the JSON of that stratum's classify answer, validated once
+_ANSWER_JSON: WeakKeyDictionary = WeakKeyDictionary()
+
+
+def _batch_reply(svc, keys: list) -> Response:
+    """The ClassifyBatch answer of :meth:`Service.classify_keys`, byte for byte what
+    ``reply(ClassifyBatch, {"results": svc.classify_many(...)})`` gives, from cached parts."""
+    adapter = _adapter(ClassifyResult)
+    cache = _ANSWER_JSON.setdefault(svc, {})
+    parts = []
+    for key in keys:
+        if isinstance(key, tuple):
+            part = cache.get(key)
+            if part is None:
+                part = cache[key] = adapter.dump_json(adapter.validate_python(svc.stratum_answer(*key)), by_alias=True)
+        else:
+            part = adapter.dump_json(adapter.validate_python(key), by_alias=True)
+        parts.append(part)
+    return Response(b'{"results":[' + b",".join(parts) + b"]}", media_type="application/json")
