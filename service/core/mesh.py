@@ -3,10 +3,23 @@
 With m = 5, every vertex that is not a corner forms a 5-point configuration with the cloth's
 4 corners: the corners are p1..p4 in the order given and the vertex is p5. Its exact sign vector
 names a stratum of Conf_5(R^2), whose state (of a chosen kind) is the vertex's *zone*. Vertices
-with a zero sign (on a wall: collinear with two corners, or three corners collinear) get no zone
-and are listed apart. The counts per state, over every state of the kind in ascending label
-order, and their normalisation give the mesh's distribution; Euclidean distances between
-distributions compare poses (Fig 13).
+on a wall (collinear with two corners, or within the tolerance of such a line; or all of them
+when three corners are) get no zone and are listed apart. The counts per state, over every state
+of the kind in ascending label order, and their normalisation give the mesh's distribution;
+Euclidean distances between distributions compare poses (Fig 13). Subsets of m = 6 and 7 points
+(the corners and 2 or 3 vertices) live in :mod:`service.core.mesh_subsets`.
+
+The kernel evaluates the 4 corner-only determinants once and then, per vertex, only the 6 new
+ones d_{i j 5} (i < j corners), on (6, N) arrays without gathering (N, 10, 2) copies: a float
+evaluation whose sign is kept where Shewchuk's a-priori bound proves it, and the exact fallback
+of :func:`service.core.orientation.orientation_signs` for the others.
+
+**Tolerance** is relative to the cloth's size: a triple counts as a wall when the smallest
+altitude of its triangle (the distance of one point from the line through the other two, the
+rule of :func:`service.core.orientation.near_walls`) is at most ``tolerance`` times the diagonal
+of the bounding box of the projected vertices. The default, :data:`DEFAULT_TOLERANCE` = 1e-5, is
+7 micrometres on a 0.6 m x 0.4 m cloth: far above float noise and the rounding of a mesh file
+written with 6 decimals, far below the spacing of any mesh a simulator produces. 0 means exact.
 
 3D vertices are projected onto the table plane z = 0 seen from above (drop z), or onto the plane
 with a given normal seen from the side it points to. Signs are exact for the projected floats:
@@ -16,23 +29,47 @@ dropping z is exact, another normal goes through a float rotation first.
 [[1.0, 2.0]]
 >>> project(np.array([[1.0, 2.0, 3.0]]), normal=(0, 0, -1)).tolist()  # seen from below: mirrored
 [[1.0, -2.0]]
+>>> vs = vertex_signs(np.array([[0, 0], [2, 0], [2, 2], [0, 2], [1, 1], [1, 0.5]]), [0, 1, 2, 3], 0.0)
+>>> vs.corner_signs.tolist(), vs.signs.tolist(), vs.near.tolist()  # (1, 1) is on both diagonals
+([1, 1, 1, 1], [[1, 0, -1, 1, 0, 1], [1, -1, -1, 1, 1, 1]], [True, False])
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from .errors import InvalidInput
 from .model import Stratification
-from .orientation import orientation_signs
-from .signs import encode_many
+from .orientation import CCW_ERRBOUND_A, near_walls, orientation_signs
 
-__all__ = ["MeshDistribution", "project", "mesh_signs", "distribution", "distance_matrix", "M"]
+__all__ = [
+    "MeshDistribution",
+    "VertexSigns",
+    "project",
+    "vertex_signs",
+    "mesh_signs",
+    "check_corners",
+    "absolute_tolerance",
+    "orient",
+    "distribution",
+    "distance_matrix",
+    "zone_table",
+    "bin_zones",
+    "M",
+    "DEFAULT_TOLERANCE",
+    "CORNER_PAIRS",
+]
 
-#: the subset size this module implements: the 4 corners and one vertex
+#: the subset size of a per-vertex zone: the 4 corners and one vertex
 M = 5
+#: default tolerance of the mesh routes, relative to the bounding-box diagonal of the vertices
+DEFAULT_TOLERANCE = 1e-5
+#: the corner pairs (i, j) of the 6 triples (i, j, 5) in the paper's order (0-based)
+CORNER_PAIRS = ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))
+_TINY = 2.0**-400
 
 
 def project(vertices, normal=None) -> np.ndarray:
@@ -67,33 +104,116 @@ def project(vertices, normal=None) -> np.ndarray:
     return np.stack([v @ u, v @ vv], axis=1)
 
 
-def mesh_signs(points: np.ndarray, corners) -> tuple[np.ndarray, np.ndarray]:
-    """(others, signs): the non-corner vertex indices and their (N-4, 10) exact sign vectors."""
-    p = np.asarray(points, dtype=np.float64)
-    c = _check_corners(corners, p.shape[0])
-    mask = np.ones(p.shape[0], dtype=bool)
-    mask[c] = False
-    others = np.nonzero(mask)[0]
-    configs = np.empty((others.size, M, 2), dtype=np.float64)
-    configs[:, :4] = p[c]
-    configs[:, 4] = p[others]
-    if others.size == 0:
-        return others, np.zeros((0, 10), dtype=np.int8)
-    return others, orientation_signs(configs)
+def absolute_tolerance(points: np.ndarray, tolerance: float) -> float:
+    """``tolerance`` (relative) times the bounding-box diagonal of the (N, 2) points."""
+    if not (isinstance(tolerance, (int, float)) and np.isfinite(tolerance) and tolerance >= 0):
+        raise InvalidInput(f"tolerance must be a finite number >= 0; got {tolerance!r}")
+    if tolerance == 0 or points.shape[0] == 0:
+        return 0.0
+    span = points.max(axis=0) - points.min(axis=0)
+    return float(tolerance * np.hypot(span[0], span[1]))
 
 
-def _check_corners(corners, n_vertices: int) -> np.ndarray:
+def orient(ax, ay, bx, by, cx, cy, atol: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """(signs, near) of d(a, b, c) for broadcastable float arrays of coordinates.
+
+    ``signs`` is exact (int8: +1, -1, 0); ``near`` marks exact zeros and, when ``atol`` > 0,
+    triples whose triangle has an altitude <= ``atol`` (|det| <= atol * longest side).
+    """
+    with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+        ux, uy, vx, vy = ax - cx, ay - cy, bx - cx, by - cy
+        left = ux * vy
+        right = uy * vx
+        det = left - right
+        detsum = np.abs(left) + np.abs(right)
+        sure = (np.abs(det) > CCW_ERRBOUND_A * detsum) & (detsum > _TINY) & np.isfinite(detsum)
+    signs = np.sign(det).astype(np.int8)
+    if not sure.all():
+        shape = det.shape
+        full = [np.broadcast_to(x, shape) for x in (ax, ay, bx, by, cx, cy)]
+        idx = np.nonzero(~sure)
+        tri = np.stack([np.stack([full[0][idx], full[1][idx]], -1), np.stack([full[2][idx], full[3][idx]], -1),
+                        np.stack([full[4][idx], full[5][idx]], -1)], axis=1)
+        signs[idx] = orientation_signs(tri)[:, 0]
+    near = signs == 0
+    if atol > 0:
+        with np.errstate(over="ignore", invalid="ignore"):
+            wx, wy = ax - bx, ay - by
+            longest2 = np.maximum(np.maximum(ux * ux + uy * uy, vx * vx + vy * vy), wx * wx + wy * wy)
+            near |= det * det <= (atol * atol) * longest2
+    return signs, near
+
+
+def check_corners(corners, n_vertices: int) -> np.ndarray:
+    """The 4 corner indices as int64, or InvalidInput saying what is wrong (and if 1-based)."""
     c = np.asarray(corners)
     if c.shape != (4,) or c.dtype.kind not in "iu":
         raise InvalidInput("corners must be 4 vertex indices")
     bad = [int(x) for x in c if not 0 <= int(x) < n_vertices]
     if bad:
+        hint = ""
+        if int(c.min()) >= 1 and int(c.max()) == n_vertices:
+            hint = f"; indices are 0-based and these look 1-based: did you mean {(c - 1).tolist()}?"
         raise InvalidInput(
-            f"corner indices must be in 0..{n_vertices - 1} (0-based); got {', '.join(map(str, bad))}"
+            f"corner indices must be in 0..{n_vertices - 1} (0-based); got {', '.join(map(str, bad))}{hint}"
         )
     if len(set(c.tolist())) != 4:
         raise InvalidInput(f"the 4 corner indices must be distinct; got {c.tolist()}")
     return c.astype(np.int64)
+
+
+@dataclass(frozen=True)
+class VertexSigns:
+    """The exact signs of every vertex against the 4 corners (the m = 5 configurations).
+
+    - ``corners`` (4,) int64 and ``corner_signs`` (4,) int8: d_123, d_124, d_134, d_234;
+      ``corner_near``: some corner triple is on a wall (or within tolerance): every subset is;
+    - ``others`` (N',) int64: the non-corner vertices, ascending;
+    - ``signs`` (N', 6) int8: d_{i j 5} for the corner pairs of :data:`CORNER_PAIRS`;
+    - ``near`` (N',) bool: some of the 10 signs is 0 or within tolerance;
+    - ``atol``: the absolute tolerance used.
+    """
+
+    corners: np.ndarray
+    corner_signs: np.ndarray
+    corner_near: bool
+    others: np.ndarray
+    signs: np.ndarray
+    near: np.ndarray
+    atol: float
+
+    def codes(self) -> np.ndarray:
+        """(N',) 10-bit codes of the 5-point sign vectors (meaningless where ``near``)."""
+        corner = int(((self.corner_signs < 0).astype(np.int64) << np.arange(3, -1, -1)).sum())
+        bits = (self.signs < 0).astype(np.int64) << np.arange(5, -1, -1)
+        return (corner << 6) | bits.sum(axis=1)
+
+
+def vertex_signs(points: np.ndarray, corners, atol: float = 0.0) -> VertexSigns:
+    """:class:`VertexSigns` of (N, 2) float points; ``atol`` is an absolute tolerance."""
+    p = np.asarray(points, dtype=np.float64)
+    c = check_corners(corners, p.shape[0])
+    cp = p[c]
+    corner_signs = orientation_signs(cp)
+    corner_near = bool((corner_signs == 0).any() or (atol > 0 and near_walls(cp, atol).any()))
+    mask = np.ones(p.shape[0], dtype=bool)
+    mask[c] = False
+    others = np.nonzero(mask)[0]
+    q = p[others]
+    a = cp[[i for i, _ in CORNER_PAIRS]]  # (6, 2)
+    b = cp[[j for _, j in CORNER_PAIRS]]
+    s, near = orient(a[:, :1], a[:, 1:], b[:, :1], b[:, 1:], q[None, :, 0], q[None, :, 1], atol)  # (6, N')
+    near_v = near.any(axis=0) | corner_near
+    return VertexSigns(c, corner_signs, corner_near, others.astype(np.int64), np.ascontiguousarray(s.T), near_v, atol)
+
+
+def mesh_signs(points: np.ndarray, corners) -> tuple[np.ndarray, np.ndarray]:
+    """(others, signs): the non-corner vertex indices and their (N-4, 10) exact sign vectors."""
+    vs = vertex_signs(points, corners)
+    signs = np.empty((vs.others.size, 10), dtype=np.int8)
+    signs[:, :4] = vs.corner_signs
+    signs[:, 4:] = vs.signs
+    return vs.others, signs
 
 
 @dataclass(frozen=True)
@@ -104,7 +224,8 @@ class MeshDistribution:
     - ``counts`` (K,) int64 and ``histogram`` (K,) float: vertices per state, and counts / binned
       (all zeros when no vertex could be binned);
     - ``zones`` (N,) int64: index into ``labels`` per vertex; -1 for corners and wall vertices;
-    - ``on_wall`` (W,) int64: vertices with a zero sign, ascending.
+    - ``on_wall`` (W,) int64: vertices on a wall (or within tolerance of one), ascending;
+    - ``corner_signs`` (4,) int8 and ``corner_near``: the corners' own signs (see VertexSigns).
     """
 
     labels: np.ndarray
@@ -112,40 +233,70 @@ class MeshDistribution:
     histogram: np.ndarray
     zones: np.ndarray
     on_wall: np.ndarray
+    corner_signs: np.ndarray | None = None
+    corner_near: bool = False
 
     @property
     def binned(self) -> int:
         return int(self.counts.sum())
 
 
-def distribution(vertices, corners, strat5: Stratification, kind: str = "sn", normal=None) -> MeshDistribution:
-    """The distribution of a mesh's vertices over the states of ``kind`` (n = 5, m = 5)."""
+_ZONE_TABLES: dict[tuple[int, str], tuple[Stratification, np.ndarray, np.ndarray]] = {}
+
+
+def zone_table(strat: Stratification, kind: str) -> tuple[np.ndarray, np.ndarray]:
+    """(labels, table): the kind's label codes (ascending) and, per code of n points, the index
+    of its state in ``labels`` (-1 for a code that is no stratum). Cached per stratification.
+
+    The table has 2**C(n,3) entries (1024 for n = 5, about 10^6 for n = 6).
+    """
+    key = (id(strat), kind)
+    hit = _ZONE_TABLES.get(key)
+    if hit is not None and hit[0] is strat:
+        return hit[1], hit[2]
+    try:
+        state = np.asarray(strat.states[kind], dtype=np.int64)
+    except KeyError:
+        raise InvalidInput(f"unknown state kind {kind!r} for n={strat.n}; kinds: {', '.join(strat.states)}") from None
+    labels = np.unique(state)
+    table = np.full(1 << _n_triples(strat.n), -1, dtype=np.int32)
+    table[np.asarray(strat.codes, dtype=np.int64)] = np.searchsorted(labels, state)
+    _ZONE_TABLES[key] = (strat, labels, table)
+    return labels, table
+
+
+@lru_cache(maxsize=None)
+def _n_triples(n: int) -> int:
+    return n * (n - 1) * (n - 2) // 6
+
+
+def distribution(
+    vertices, corners, strat5: Stratification, kind: str = "sn", normal=None, tolerance: float = DEFAULT_TOLERANCE
+) -> MeshDistribution:
+    """The distribution of a mesh's vertices over the states of ``kind`` (n = 5, m = 5).
+
+    ``tolerance`` is relative to the bounding-box diagonal of the projected vertices.
+    """
     if strat5.n != M:
         raise InvalidInput(f"the mesh distribution uses the n={M} stratification; got n={strat5.n}")
-    try:
-        state = np.asarray(strat5.states[kind], dtype=np.int64)
-    except KeyError:
-        raise InvalidInput(
-            f"unknown state kind {kind!r} for n={M}; kinds: {', '.join(strat5.states)}"
-        ) from None
+    labels, table = zone_table(strat5, kind)
     points = project(vertices, normal)
-    others, signs = mesh_signs(points, corners)
-    labels = np.unique(state)
-    zones = np.full(points.shape[0], -1, dtype=np.int64)
-    wall = (signs == 0).any(axis=1)
-    clean = others[~wall]
-    codes = encode_many(signs[~wall])
-    idx = np.searchsorted(strat5.codes, codes)
-    idx = np.minimum(idx, strat5.n_strata - 1)
-    if not (np.asarray(strat5.codes)[idx] == codes).all():
+    vs = vertex_signs(points, corners, absolute_tolerance(points, tolerance))
+    return bin_zones(vs, points.shape[0], labels, table)
+
+
+def bin_zones(vs: VertexSigns, n_vertices: int, labels: np.ndarray, table: np.ndarray) -> MeshDistribution:
+    zone = table[vs.codes()].astype(np.int64)
+    if (zone[~vs.near] < 0).any():
         # a realised sign vector that is no stratum means the stratification is incomplete
         raise InvalidInput("a vertex's sign vector is missing from the n=5 stratification")
-    zone = np.searchsorted(labels, state[idx])
-    zones[clean] = zone
-    counts = np.bincount(zone, minlength=labels.size).astype(np.int64)
+    zone[vs.near] = -1
+    zones = np.full(n_vertices, -1, dtype=np.int64)
+    zones[vs.others] = zone
+    counts = np.bincount(zone[zone >= 0], minlength=labels.size).astype(np.int64)
     total = counts.sum()
     hist = counts / total if total else np.zeros(labels.size)
-    return MeshDistribution(labels, counts, hist, zones, others[wall].astype(np.int64))
+    return MeshDistribution(labels, counts, hist, zones, vs.others[vs.near], vs.corner_signs, vs.corner_near)
 
 
 def distance_matrix(histograms) -> np.ndarray:

@@ -6,43 +6,86 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from ..core.errors import (
-    ClothstrataError,
-    CoincidentPoints,
-    InvalidInput,
+from ..core.errors import ClothstrataError, CoincidentPoints, InvalidInput
+from ..core.mesh import (
+    DEFAULT_TOLERANCE,
+    M as MESH_M,
+    MeshDistribution,
+    bin_zones,
+    absolute_tolerance,
+    check_corners,
+    distance_matrix,
+    project,
+    vertex_signs,
+    zone_table,
 )
-from ..core.mesh import M as MESH_M
-from ..core.mesh import distance_matrix, distribution, project
 from ..core.orientation import coincident_pairs
-from .base import PayloadTooLarge, ServiceBase, _corners_ok
+from .base import PayloadTooLarge, ServiceBase
 
-__all__ = ["MeshOps"]
+__all__ = ["MeshOps", "MESH_MS"]
+
+#: the subset sizes of the mesh routes: the 4 corners and 1, 2 or 3 vertices
+MESH_MS = (5,)
 
 
 class MeshOps(ServiceBase):
-    def _mesh(self, vertices, corners, kind: str, m: int, normal):
-        if m != MESH_M:
-            raise InvalidInput(f"only m = {MESH_M} (the 4 corners and one vertex) is implemented; got m={m}")
-        v = np.asarray(vertices, dtype=np.float64)
+    def _mesh_points(self, vertices, normal) -> np.ndarray:
+        v = vertices if isinstance(vertices, np.ndarray) else np.asarray(vertices, dtype=np.float64)
+        if v.dtype.kind not in "iuf":
+            raise InvalidInput("vertices must be numbers")
+        v = v.astype(np.float64, copy=False)
         if v.ndim != 2 or v.shape[1] not in (2, 3):
             raise InvalidInput(f"vertices must be a list of [x, y] or [x, y, z]; got shape {list(v.shape)}")
         if v.shape[0] > self.limits.max_vertices:
             raise PayloadTooLarge(f"a mesh has at most {self.limits.max_vertices} vertices; got {v.shape[0]}")
         if v.shape[0] < 5:
             raise InvalidInput(f"a mesh needs the 4 corners and at least one more vertex; got {v.shape[0]}")
+        return project(v, normal)
+
+    def _mesh(self, vertices, corners, kind: str, m: int, normal, tolerance) -> tuple[MeshDistribution, dict]:
+        if isinstance(m, bool) or m not in MESH_MS:
+            raise InvalidInput(
+                f"m must be one of {', '.join(map(str, MESH_MS))} (the 4 corners and m - 4 vertices); got m={m!r}"
+            )
         atlas = self._kind(MESH_M, kind)
-        pairs = coincident_pairs(project(v, normal)[np.asarray(corners, dtype=np.int64)]) if _corners_ok(corners, v.shape[0]) else []
+        points = self._mesh_points(vertices, normal)
+        c = check_corners(corners, points.shape[0])
+        pairs = coincident_pairs(points[c])
         if pairs:
-            named = [(int(corners[a]), int(corners[b])) for a, b in pairs]
+            named = [(int(c[a]), int(c[b])) for a, b in pairs]
             raise CoincidentPoints(
                 "coincident corners: " + ", ".join(f"vertices {a} and {b}" for a, b in named), named
             )
-        return distribution(v, np.asarray(corners), atlas.strat, kind, normal)
+        atol = absolute_tolerance(points, tolerance)
+        vs = vertex_signs(points, c, atol)
+        labels, table = zone_table(atlas.strat, kind)
+        d = bin_zones(vs, points.shape[0], labels, table)
+        warnings = []
+        if vs.corner_near:
+            warnings.append(
+                "three of the 4 corners lie on a line (or within the tolerance of one), so every vertex is on a wall"
+                + ("; the corner indices look 1-based (indices are 0-based)" if int(c.min()) >= 1 else "")
+            )
+        extra = {"tolerance": float(tolerance), "tolerance_absolute": atol, "warnings": warnings}
+        return d, extra
 
-    def mesh_distribution(self, vertices, corners, kind: str = "sn", m: int = MESH_M, normal=None) -> dict:
-        """Zones and the state histogram of a mesh's vertices (corners p1..p4, vertex p5)."""
-        d = self._mesh(vertices, corners, kind, m, normal)
+    def mesh_distribution(
+        self,
+        vertices,
+        corners,
+        kind: str = "sn",
+        m: int = MESH_M,
+        normal=None,
+        tolerance: float = DEFAULT_TOLERANCE,
+    ) -> dict:
+        """Zones and the state histogram of a mesh's vertices (corners p1..p4, vertex p5).
+
+        ``tolerance`` is relative to the bounding-box diagonal of the projected vertices (see
+        :mod:`service.core.mesh`); a vertex within it of a wall is listed in ``on_wall``.
+        """
+        d, extra = self._mesh(vertices, corners, kind, m, normal, tolerance)
         names = [self._signs(c, MESH_M) for c in d.labels.tolist()]
+        lookup = np.array(names + [None], dtype=object)
         return {
             "kind": kind,
             "m": m,
@@ -51,11 +94,20 @@ class MeshOps(ServiceBase):
             "labels": names,
             "counts": d.counts.tolist(),
             "histogram": d.histogram.tolist(),
-            "zones": [None if z < 0 else names[z] for z in d.zones.tolist()],
+            "zones": lookup[d.zones].tolist(),
             "on_wall": d.on_wall.tolist(),
+            "on_wall_count": int(d.on_wall.size),
+            **extra,
         }
 
-    def mesh_distance(self, meshes: Sequence[Mapping], kind: str = "sn", m: int = MESH_M, normal=None) -> dict:
+    def mesh_distance(
+        self,
+        meshes: Sequence[Mapping],
+        kind: str = "sn",
+        m: int = MESH_M,
+        normal=None,
+        tolerance: float = DEFAULT_TOLERANCE,
+    ) -> dict:
         """Euclidean distances between the normalised histograms of several meshes (Fig 13)."""
         if not meshes:
             raise InvalidInput("give at least one mesh")
@@ -64,13 +116,15 @@ class MeshOps(ServiceBase):
         total = sum(len(mesh["vertices"]) for mesh in meshes)
         if total > self.limits.max_vertices:
             raise PayloadTooLarge(f"at most {self.limits.max_vertices} vertices in all; got {total}")
-        dists = []
+        dists, warnings = [], []
         for i, mesh in enumerate(meshes):
             try:
-                dists.append(self._mesh(mesh["vertices"], mesh["corners"], kind, m, normal))
+                d, extra = self._mesh(mesh["vertices"], mesh["corners"], kind, m, normal, tolerance)
             except ClothstrataError as exc:
                 exc.args = (f"meshes[{i}]: {exc.args[0]}",) + exc.args[1:]
                 raise
+            dists.append(d)
+            warnings += [f"meshes[{i}]: {w}" for w in extra["warnings"]]
         hist = np.stack([d.histogram for d in dists])
         return {
             "kind": kind,
@@ -80,5 +134,6 @@ class MeshOps(ServiceBase):
             "binned": [d.binned for d in dists],
             "on_wall": [int(d.on_wall.size) for d in dists],
             "distances": distance_matrix(hist).tolist(),
+            "tolerance": float(tolerance),
+            "warnings": warnings,
         }
-

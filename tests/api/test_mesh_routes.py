@@ -26,6 +26,10 @@ def test_flat_grid_exact_body(client):
         "histogram": [0.0, 1.0, 0.0],
         "zones": [None] * 5 + ["+++++++++-", "+++++++++-"] + [None] * 5,
         "on_wall": [1, 2, 4, 7, 9, 10],
+        "on_wall_count": 6,
+        "tolerance": 1e-05,
+        "tolerance_absolute": pytest.approx(1e-5 * np.hypot(0.6, 0.4)),
+        "warnings": [],
     }
 
 
@@ -81,8 +85,7 @@ def test_example_meshes_over_http(client):
         ({"vertices": _GRID, "corners": [0, 3, 11]}, 422, "invalid-request", None),
         ({"vertices": _GRID, "corners": [0, 3, 11, 8.0]}, 422, "invalid-request", None),
         ({"vertices": _GRID, "corners": [0, 3, 11, True]}, 422, "invalid-request", None),
-        ({"vertices": _GRID, "corners": _CORNERS, "m": 6}, 422, "invalid-input",
-         "only m = 5 (the 4 corners and one vertex) is implemented; got m=6"),
+        ({"vertices": _GRID, "corners": _CORNERS, "m": 8}, 422, "invalid-input", None),
         ({"vertices": _GRID, "corners": _CORNERS, "kind": "gamma_mn_5"}, 422, "invalid-input", None),
         ({"vertices": _GRID[:4], "corners": [0, 1, 2, 3]}, 422, "invalid-input",
          "a mesh needs the 4 corners and at least one more vertex; got 4"),

@@ -85,7 +85,7 @@ def test_corner_checks():
 @pytest.mark.parametrize("kind", ["sn", "sigma", "gamma_mn_4", "gamma_nm_4", "cyclic"])
 def test_distribution_matches_oracle(strat5, kind):
     v, corners = _grid(9, 6, jitter=0.02, seed=3)
-    d = distribution(v, corners, strat5, kind)
+    d = distribution(v, corners, strat5, kind, tolerance=0.0)
     want = _oracle(project(v), corners, strat5, kind)
     got = [-1 if z < 0 else int(d.labels[z]) for z in d.zones.tolist()]
     assert got == want
@@ -97,7 +97,7 @@ def test_distribution_matches_oracle(strat5, kind):
 
 def test_flat_grid_border_is_on_wall(strat5):
     v, corners = _grid(5, 4)
-    d = distribution(v, corners, strat5, "sn")
+    d = distribution(v, corners, strat5, "sn", tolerance=0.0)
     border = sorted(
         i for i, (x, y, _) in enumerate(v.tolist()) if (x in (0.0, 0.6) or y in (0.0, 0.4)) and i not in corners
     )
@@ -147,7 +147,7 @@ def test_example_meshes(strat5):
     for pose in ("flat", "corner_fold_1", "corner_fold_2", "half_fold"):
         data = np.load(MESHES / f"{pose}.npz")
         v, corners = data["vertices"], [int(c) for c in data["corners"]]
-        d = distribution(v, corners, strat5, "sn")
+        d = distribution(v, corners, strat5, "sn", tolerance=0.0)
         want = _oracle(project(v), corners, strat5, "sn")
         assert [-1 if z < 0 else int(d.labels[z]) for z in d.zones.tolist()] == want
         hists[pose] = d.histogram
@@ -155,3 +155,36 @@ def test_example_meshes(strat5):
     assert (m == m.T).all() and (np.diag(m) == 0).all()
     assert m[0].argmax() == 3  # folded in half is the pose furthest from flat
     assert m[0, 1] > 0 and m[0, 2] > 0
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 10_000))
+def test_orient_kernel_matches_orientation_signs_near_walls(seed):
+    """The per-vertex kernel (float filter + exact fallback) against orientation_signs, on
+    vertices placed on and within 1e-15 of the corner-to-corner lines."""
+    from service.core.mesh import CORNER_PAIRS, vertex_signs
+    from service.core.orientation import orientation_signs
+
+    rng = np.random.default_rng(seed)
+    corners = rng.uniform(-1, 1, size=(4, 2))
+    t = rng.uniform(-0.5, 1.5, size=(40, 1))
+    pair = rng.integers(0, 6, size=40)
+    a = corners[[CORNER_PAIRS[q][0] for q in pair]]
+    b = corners[[CORNER_PAIRS[q][1] for q in pair]]
+    on_line = a + t * (b - a) + rng.choice([0.0, 1e-15, -1e-15], size=(40, 1))
+    pts = np.concatenate([corners, on_line, rng.uniform(-1, 1, size=(10, 2))])
+    vs = vertex_signs(pts, [0, 1, 2, 3], 0.0)
+    configs = np.concatenate([np.broadcast_to(corners, (pts.shape[0] - 4, 4, 2)), pts[4:, None, :]], axis=1)
+    want = orientation_signs(configs)
+    assert (vs.signs == want[:, 4:]).all() and (vs.corner_signs == want[0, :4]).all()
+    assert vs.near.tolist() == (want == 0).any(axis=1).tolist()
+
+
+def test_tolerance_marks_vertices_near_a_corner_line():
+    from service.core.mesh import vertex_signs
+
+    pts = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 1e-4], [0.5, 2e-3], [0.5, 0.5]], dtype=float)
+    assert vertex_signs(pts, [0, 1, 2, 3], 1e-3).near.tolist() == [True, False, True]  # 0.5,0.5 is on a diagonal
+    assert vertex_signs(pts, [0, 1, 2, 3], 0.0).near.tolist() == [False, False, True]
+    d = distribution(pts, [0, 1, 2, 3], build_stratification(5), "sn", tolerance=1e-3 / np.sqrt(2))
+    assert d.on_wall.tolist() == [4, 6]

@@ -1,18 +1,201 @@
-"""POST /v1/mesh/distribution and /v1/mesh/distance (section 4, Figs 11-13)."""
+"""POST /v1/mesh/distribution and /v1/mesh/distance (section 4, Figs 11-13).
+
+Mesh bodies are large (a 200k-vertex mesh is about 12 MB of JSON), so these routes read the raw
+body and parse it with pydantic's core straight from bytes (``model_validate_json``), which is
+about twice as fast as FastAPI's ``json.loads`` followed by validation of Python objects, and
+turn the vertices into one numpy array. ``/v1/mesh/distribution`` also takes the vertices as
+binary: ``application/octet-stream`` (little-endian float64 or float32 rows, with an
+``X-Shape: N,3`` header) or ``application/x-npy`` (a ``.npy`` file), the other fields then coming
+as query parameters. The work runs in the thread pool, off the event loop.
+"""
 
 from __future__ import annotations
 
-from typing import Annotated
+import io
+from typing import Any
 
-from fastapi import APIRouter, Body
+import numpy as np
+from fastapi import APIRouter, Request
+from fastapi.exceptions import RequestValidationError
+from pydantic import BaseModel, ValidationError
+from starlette.concurrency import run_in_threadpool
 
 from ..deps import ServiceDep
 from ..examples import MESH, MESH_DISTANCE
 from ..problems import responses
 from ..schemas import MeshDistance, MeshDistanceRequest, MeshDistribution, MeshRequest
+from ..schemas.mesh import MeshParams
 from . import reply
 
+__all__ = ["router", "parse_json", "vertex_array", "binary_vertices", "query_params"]
+
 router = APIRouter(prefix="/v1/mesh", tags=["mesh"])
+
+_BINARY = ("application/octet-stream", "application/x-npy")
+
+
+def _invalid(loc: tuple, msg: str, kind: str = "value_error", where: str = "body") -> RequestValidationError:
+    return RequestValidationError([{"loc": (where, *loc), "msg": msg, "type": kind}])
+
+
+def parse_json(model: type[BaseModel], body: bytes) -> Any:
+    """``model`` from raw JSON bytes; errors as FastAPI's (so they become the same 422/400)."""
+    try:
+        return model.model_validate_json(body or b"null")
+    except ValidationError as exc:
+        errors = [{**e, "loc": ("body", *e["loc"])} for e in exc.errors(include_url=False, include_input=False)]
+        raise RequestValidationError(errors) from None
+
+
+def vertex_array(vertices: list, dim: int | None, loc: tuple = ("vertices",)) -> np.ndarray:
+    """(N, d) float64 from the nested or flat list of a body."""
+    if vertices and not isinstance(vertices[0], list):  # flat
+        if dim is None:
+            raise _invalid(loc, "a flat vertices list needs `dim` (2 or 3): the length of each row")
+        if len(vertices) % dim:
+            raise _invalid(loc, f"a flat vertices list of {len(vertices)} numbers is not a multiple of dim={dim}")
+        return np.asarray(vertices, dtype=np.float64).reshape(-1, dim)
+    try:
+        v = np.asarray(vertices, dtype=np.float64)
+    except ValueError:
+        raise _invalid(loc, "every vertex must have the same number of coordinates (2 or 3)") from None
+    if dim is not None and v.ndim == 2 and v.shape[1] != dim:
+        raise _invalid(loc, f"rows have {v.shape[1]} coordinates but dim={dim}")
+    return v.reshape(0, 3) if v.size == 0 else v
+
+
+def binary_vertices(body: bytes, media_type: str, headers) -> np.ndarray:
+    """Vertices of an ``application/octet-stream`` (with ``X-Shape``) or ``application/x-npy`` body."""
+    if media_type == "application/x-npy":
+        try:
+            v = np.load(io.BytesIO(body), allow_pickle=False)
+        except Exception as exc:  # a truncated or foreign file: say so
+            raise _invalid((), f"the body is not a readable .npy file: {exc}") from None
+        if v.dtype.kind not in "iuf":
+            raise _invalid((), f"a .npy body must hold numbers; got dtype {v.dtype}")
+        return v
+    shape = headers.get("x-shape")
+    dtype = (headers.get("x-dtype") or "float64").lower()
+    if dtype not in ("float64", "float32"):
+        raise _invalid(("x-dtype",), "X-Dtype is float64 (default) or float32, little-endian", where="header")
+    try:
+        n, d = (int(x) for x in (shape or "").split(","))
+    except ValueError:
+        raise _invalid(("x-shape",), "an application/octet-stream body needs the header X-Shape: N,2 or N,3", where="header") from None
+    size = np.dtype(dtype).itemsize
+    if n < 0 or d not in (2, 3) or len(body) != n * d * size:
+        raise _invalid(
+            ("x-shape",), f"X-Shape {shape} with {dtype} needs {max(n, 0) * d * size} bytes (d = 2 or 3); the body has {len(body)}",
+            where="header",
+        )
+    return np.frombuffer(body, dtype="<f8" if dtype == "float64" else "<f4").reshape(n, d).astype(np.float64)
+
+
+def query_params(request: Request, model: type[BaseModel] = MeshParams, extra: tuple[str, ...] = ("corners",)) -> dict:
+    """The body fields of ``model`` given as query parameters (binary bodies, file uploads)."""
+    raw = dict(request.query_params)
+    raw.pop("format", None)
+    out: dict[str, Any] = {}
+    for name in extra:
+        if name in raw:
+            out[name] = raw.pop(name)
+    values: dict[str, Any] = {}
+    for name, value in raw.items():
+        field = model.model_fields.get(name)
+        if field is None:
+            raise _invalid((name,), f"unknown parameter {name!r}", "extra_forbidden", where="query")
+        values[name] = _coerce(name, value)
+    try:
+        params = model.model_validate(values)
+    except ValidationError as exc:
+        raise RequestValidationError([{**e, "loc": ("query", *e["loc"])} for e in exc.errors(include_url=False, include_input=False)]) from None
+    out.update(params.model_dump())
+    return out
+
+
+def _coerce(name: str, value: str) -> Any:
+    if name in ("kind", "method", "up", "row_format"):
+        return value
+    try:
+        if name == "normal":
+            return [float(x) for x in value.split(",")]
+        if name in ("m", "samples", "seed"):
+            return int(value)
+        return float(value)
+    except ValueError:
+        raise _invalid((name,), f"{name}={value!r} is not a number" if name != "normal" else "normal is a,b,c", where="query") from None
+
+
+def parse_corners(text: str) -> list[int] | str:
+    """``"0,36,628,592"`` -> [0, 36, 628, 592]; ``"auto"`` stays."""
+    if text.strip() == "auto":
+        return "auto"
+    try:
+        out = [int(x) for x in text.split(",")]
+    except ValueError:
+        raise _invalid(("corners",), "corners is 4 comma-separated vertex indices (0-based), e.g. corners=0,36,628,592", where="query") from None
+    if len(out) != 4:
+        raise _invalid(("corners",), f"corners needs 4 vertex indices; got {len(out)}", where="query")
+    return out
+
+
+def _schema(model: type[BaseModel]) -> dict:
+    """The model's JSON schema with its ``$defs`` inlined (the body is declared by hand)."""
+    s = model.model_json_schema()
+    defs = s.pop("$defs", {})
+
+    def inline(x):
+        if isinstance(x, dict):
+            ref = x.get("$ref", "")
+            if ref.startswith("#/$defs/"):
+                return inline(defs[ref.removeprefix("#/$defs/")])
+            return {k: inline(v) for k, v in x.items()}
+        if isinstance(x, list):
+            return [inline(v) for v in x]
+        return x
+
+    return inline(s)
+
+
+_DISTRIBUTION_BODY = {
+    "requestBody": {
+        "required": True,
+        "content": {
+            "application/json": {"schema": _schema(MeshRequest), "examples": MESH},
+            "application/octet-stream": {
+                "schema": {"type": "string", "format": "binary"},
+                "description": "little-endian float64 (or X-Dtype: float32) rows; header X-Shape: N,2 or N,3; "
+                "the other fields as query parameters (corners=c1,c2,c3,c4)",
+            },
+            "application/x-npy": {
+                "schema": {"type": "string", "format": "binary"},
+                "description": "a .npy array (N, 2) or (N, 3); the other fields as query parameters",
+            },
+        },
+    }
+}
+_DISTANCE_BODY = {
+    "requestBody": {
+        "required": True,
+        "content": {"application/json": {"schema": _schema(MeshDistanceRequest), "examples": MESH_DISTANCE}},
+    }
+}
+
+
+def _distribution(svc, body: bytes, media_type: str, headers, request: Request):
+    if media_type in _BINARY:
+        vertices = binary_vertices(body, media_type, headers)
+        params = query_params(request)
+        if "corners" not in params:
+            raise _invalid(("corners",), "field required: corners=c1,c2,c3,c4 (0-based)", "missing", where="query")
+        corners = parse_corners(params.pop("corners"))
+    else:
+        req = parse_json(MeshRequest, body)
+        vertices = vertex_array(req.vertices, req.dim)
+        corners = req.corners
+        params = req.model_dump(include=set(MeshParams.model_fields))
+    data = svc.mesh_distribution(vertices, corners, **params)
+    return reply(MeshDistribution, data)
 
 
 @router.post(
@@ -22,17 +205,35 @@ router = APIRouter(prefix="/v1/mesh", tags=["mesh"])
     description=(
         "With m = 5 each vertex that is not a corner forms a configuration with the 4 corners: "
         "the corners are p1..p4 in the order given, the vertex is p5. Its exact sign vector names "
-        "a stratum of Conf_5(R^2) whose state (of `kind`) is the vertex's zone. Vertices with a "
-        "zero sign (collinear with two corners) are listed in `on_wall` and not binned.\n\n"
+        "a stratum of Conf_5(R^2) whose state (of `kind`) is the vertex's zone. Vertices on a wall "
+        "(collinear with two corners) or within `tolerance` of one are listed in `on_wall` and not "
+        "binned. `tolerance` is relative to the diagonal of the projected vertices' bounding box "
+        "(default 1e-5: 7 um on a 0.6 m x 0.4 m cloth; 0 for exact signs only).\n\n"
         "`labels` lists every state of the kind in ascending order; `counts` and the normalised "
         "`histogram` follow it. 3D vertices are projected onto z = 0 seen from above, or onto the "
-        "plane orthogonal to `normal`. Corner indices (0-based) must be distinct and in range. "
-        "Limit: vertices per request, see /v1/meta (413 beyond)."
+        "plane orthogonal to `normal`. Corner indices (0-based) must be distinct and in range.\n\n"
+        "Bodies: JSON (vertices nested, or flat with `dim`), or the vertices alone as "
+        "`application/octet-stream` (header `X-Shape: N,3`, float64 little-endian, or "
+        "`X-Dtype: float32`) or `application/x-npy`, with the other fields as query parameters "
+        "(`?corners=0,36,628,592&kind=sn`). Limit: vertices per request, see /v1/meta (413 beyond)."
     ),
     responses=responses(400, 413, 422, 503),
+    openapi_extra=_DISTRIBUTION_BODY,
 )
-def distribution(svc: ServiceDep, body: Annotated[MeshRequest, Body(openapi_examples=MESH)]):
-    return reply(MeshDistribution, svc.mesh_distribution(body.vertices, body.corners, body.kind, body.m, body.normal))
+async def distribution(request: Request, svc: ServiceDep):
+    body = await request.body()
+    media_type = request.headers.get("content-type", "application/json").split(";")[0].strip().lower()
+    return await run_in_threadpool(_distribution, svc, body, media_type, request.headers, request)
+
+
+def _distance(svc, body: bytes):
+    req = parse_json(MeshDistanceRequest, body)
+    meshes = [
+        {"vertices": vertex_array(m.vertices, m.dim, ("meshes", i, "vertices")), "corners": m.corners}
+        for i, m in enumerate(req.meshes)
+    ]
+    params = req.model_dump(include=set(MeshParams.model_fields))
+    return reply(MeshDistance, svc.mesh_distance(meshes, **params))
 
 
 @router.post(
@@ -41,11 +242,12 @@ def distribution(svc: ServiceDep, body: Annotated[MeshRequest, Body(openapi_exam
     summary="Distances between the distributions of several meshes",
     description=(
         "The normalised histogram of each mesh (as in /v1/mesh/distribution) and the Euclidean "
-        "distance matrix between them (Fig 13). All meshes share `kind`, `m` and `normal`; the "
-        "vertex limit applies to all meshes together."
+        "distance matrix between them (Fig 13). All meshes share `kind`, `m`, `normal` and "
+        "`tolerance`; the vertex limit applies to all meshes together."
     ),
     responses=responses(400, 413, 422, 503),
+    openapi_extra=_DISTANCE_BODY,
 )
-def distance(svc: ServiceDep, body: Annotated[MeshDistanceRequest, Body(openapi_examples=MESH_DISTANCE)]):
-    meshes = [{"vertices": m.vertices, "corners": m.corners} for m in body.meshes]
-    return reply(MeshDistance, svc.mesh_distance(meshes, body.kind, body.m, body.normal))
+async def distance(request: Request, svc: ServiceDep):
+    body = await request.body()
+    return await run_in_threadpool(_distance, svc, body)

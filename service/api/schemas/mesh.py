@@ -1,28 +1,70 @@
-"""Bodies of the mesh routes: distribution and distance."""
+"""Bodies of the mesh routes: distribution and distance.
+
+Vertices are parsed as arrays: a nested ``[[x, y, z], ...]`` or a flat ``[x, y, z, x, y, z, ...]``
+list (with ``dim``) of strict finite floats, validated by pydantic's core in one pass (no
+per-coordinate Python validator), then handed to numpy. Row lengths are checked there.
+"""
 
 from __future__ import annotations
 
-from pydantic import BaseModel, Field, model_validator
+from typing import Annotated, Literal
 
-from .common import Normal, Point, Strict, StrictInt, same_dim
+from pydantic import BaseModel, Field
 
-__all__ = ["MeshBody", "MeshRequest", "MeshDistribution", "MeshDistanceRequest", "MeshDistance"]
+from ...core.mesh import DEFAULT_TOLERANCE
+from .common import Normal, Strict, StrictInt
+
+__all__ = [
+    "FiniteFloat",
+    "MeshVertices",
+    "MeshCorners",
+    "MeshParams",
+    "MeshBody",
+    "MeshRequest",
+    "MeshDistribution",
+    "MeshDistanceRequest",
+    "MeshDistance",
+]
+
+FiniteFloat = Annotated[float, Field(strict=True, allow_inf_nan=False)]
+_Row = Annotated[list[FiniteFloat], Field(min_length=2, max_length=3)]
+MeshVertices = Annotated[
+    list[_Row] | list[FiniteFloat],
+    Field(description="(N, 2) or (N, 3) vertex positions as rows, or flat (then `dim` gives the row length); 0-based indices"),
+]
+MeshCorners = Annotated[
+    list[StrictInt],
+    Field(min_length=4, max_length=4, description="the 4 corner vertex indices (0-based), in order: p1..p4"),
+]
+MeshTolerance = Annotated[
+    float,
+    Field(
+        ge=0,
+        strict=True,
+        allow_inf_nan=False,
+        description=(
+            "relative to the diagonal of the projected vertices' bounding box: a triple whose triangle "
+            "has an altitude <= tolerance x diagonal is a wall (default 1e-5; 0 = exact signs only)"
+        ),
+    ),
+]
+
+
+class MeshParams(Strict):
+    kind: str = Field(default="sn", max_length=64, description="a state kind of n = m: sn, sigma, cyclic, gamma_mn_4, gamma_nm_4")
+    m: StrictInt = Field(default=5, description="subset size: the 4 corners and m - 4 vertices")
+    normal: Normal | None = None
+    tolerance: MeshTolerance = DEFAULT_TOLERANCE
 
 
 class MeshBody(Strict):
-    vertices: list[Point] = Field(description="(N, 2) or (N, 3) vertex positions, 0-based indices")
-    corners: list[StrictInt] = Field(min_length=4, max_length=4, description="the 4 corner vertex indices, in order: p1..p4")
-
-    @model_validator(mode="after")
-    def _dims(self):
-        same_dim(self.vertices, "vertices")
-        return self
+    vertices: MeshVertices
+    dim: Literal[2, 3] | None = Field(default=None, description="row length of a flat `vertices` list")
+    corners: MeshCorners
 
 
-class MeshRequest(MeshBody):
-    kind: str = Field(default="sn", max_length=64, description="a state kind of n = 5: sn, sigma, cyclic, gamma_mn_4, gamma_nm_4")
-    m: StrictInt = Field(default=5, description="subset size: the 4 corners and one vertex (only 5)")
-    normal: Normal | None = None
+class MeshRequest(MeshParams, MeshBody):
+    pass
 
 
 class MeshDistribution(BaseModel):
@@ -34,14 +76,15 @@ class MeshDistribution(BaseModel):
     counts: list[int]
     histogram: list[float] = Field(description="counts / binned (zeros when nothing is binned)")
     zones: list[str | None] = Field(description="per vertex: its state label; null for corners and wall vertices")
-    on_wall: list[int] = Field(description="vertices with a zero sign (collinear with two corners)")
+    on_wall: list[int] = Field(description="vertices on a wall (collinear with two corners) or within the tolerance of one")
+    on_wall_count: int = Field(description="len(on_wall)")
+    tolerance: float = Field(description="the relative tolerance applied")
+    tolerance_absolute: float = Field(description="the tolerance in the input's units (relative x bounding-box diagonal)")
+    warnings: list[str] = Field(default_factory=list)
 
 
-class MeshDistanceRequest(Strict):
+class MeshDistanceRequest(MeshParams):
     meshes: list[MeshBody] = Field(min_length=1)
-    kind: str = Field(default="sn", max_length=64)
-    m: StrictInt = 5
-    normal: Normal | None = None
 
 
 class MeshDistance(BaseModel):
@@ -50,5 +93,7 @@ class MeshDistance(BaseModel):
     labels: list[str]
     histograms: list[list[float]]
     binned: list[int]
-    on_wall: list[int]
+    on_wall: list[int] = Field(description="per mesh: how many vertices were on a wall")
     distances: list[list[float]] = Field(description="Euclidean distances between the histograms")
+    tolerance: float
+    warnings: list[str] = Field(default_factory=list)
