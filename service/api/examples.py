@@ -28,6 +28,16 @@ CLASSIFY = {
         {"points": [[0, 0], [4, 0], [4, 3], [0, 3], [2, 0.001]], "tolerance": 0.01},
         "The triple 1,2,5 is reported degenerate and both strata resolving it are listed.",
     ),
+    "softgym_y_up": _ex(
+        "SoftGym / PyFleX particles: rows x, y, z, inverse mass, y up",
+        {
+            "points": [[0.0, 0.005, 0.0, 1.0], [0.0, 0.005, 0.5, 1.0], [0.7, 0.009, 0.5, 1.0], [0.7, 0.009, 0.0, 1.0]],
+            "up": "y",
+            "row_format": "xyzw",
+        },
+        "Corners counter-clockwise seen from above (looking down y): `++++`. Without `up` the answer "
+        "would carry a warning; without `row_format` rows of 4 are refused.",
+    ),
     "batch": _ex(
         "A batch of two configurations",
         {"configurations": [[[0, 0], [1, 0], [0, 1]], [[0, 0], [0, 1], [1, 0]]]},

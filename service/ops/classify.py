@@ -12,8 +12,8 @@ from ..core.errors import (
     CoincidentPoints,
     InvalidInput,
 )
+from ..core.frames import check_up, plane_basis, plane_warnings, rows_to_points, to_plane
 from ..core.graph import NotAStratum
-from ..core.mesh import project
 from ..core.orientation import coincident_pairs, near_walls, orientation_signs
 from ..core.signs import (
     MAX_CODE_N,
@@ -62,9 +62,10 @@ def _shape_groups(configurations: Sequence):
 
 
 class ClassifyOps(ServiceBase):
-    def _points(self, points, normal=None) -> np.ndarray:
-        p = np.asarray(points, dtype=np.float64) if not isinstance(points, np.ndarray) else points
-        if p.ndim != 2 or p.shape[1] not in (2, 3):
+    def _points(self, points, normal=None, up=None, row_format=None) -> tuple[np.ndarray, list[str]]:
+        """(table coordinates (n, 2), warnings) of one configuration, checked."""
+        p = rows_to_points(points, row_format)
+        if p.ndim != 2:
             raise InvalidInput(f"points must be a list of [x, y] or [x, y, z]; got shape {list(p.shape)}")
         if p.shape[0] > self.limits.max_points:
             raise PayloadTooLarge(
@@ -72,23 +73,33 @@ class ClassifyOps(ServiceBase):
             )
         if p.shape[0] < 3:
             raise InvalidInput(f"a configuration needs at least 3 points; got {p.shape[0]}")
-        q = project(p, normal)
+        q = to_plane(p, up, normal)
+        warnings = plane_warnings(p, up, normal)
         pairs = coincident_pairs(q)
         if pairs:
             named = [(a + 1, b + 1) for a, b in pairs]
             raise CoincidentPoints(
                 "coincident points: "
                 + ", ".join(f"p{a} = p{b}" for a, b in named)
-                + (" (after projection onto the table plane)" if p.shape[1] == 3 else ""),
+                + (" (after projection onto the table plane)" if p.shape[1] == 3 else "")
+                + "".join(f"; {w}" for w in warnings),
                 named,
             )
-        return q
+        return q, warnings
 
-    def classify(self, points, tolerance: float = 0.0, normal=None) -> dict:
-        """The sign vector of a configuration, its stratum and states (see the API docs)."""
+    def classify(
+        self, points, tolerance: float = 0.0, normal=None, *, up: str | None = None, row_format: str | None = None
+    ) -> dict:
+        """The sign vector of a configuration, its stratum and states (see the API docs).
+
+        ``points``: rows [x, y] or [x, y, z] (a list or a numpy array); rows of 4 need
+        ``row_format="xyzw"``. 3D points are seen from above along ``up`` (default ``"z"``) or
+        along ``normal`` (see :mod:`service.core.frames`). The answer's ``signs`` is a string of
+        ``+``/``-``/``0`` in the paper's triple order (:func:`service.core.signs.triples`).
+        """
         if not (isinstance(tolerance, (int, float)) and np.isfinite(tolerance) and tolerance >= 0):
             raise InvalidInput("tolerance must be a finite number >= 0")
-        q = self._points(points, normal)
+        q, warnings = self._points(points, normal, up, row_format)
         n = q.shape[0]
         s = orientation_signs(q)
         degenerate = (s == 0) | (near_walls(q, tolerance) if tolerance > 0 else False)
@@ -102,8 +113,10 @@ class ClassifyOps(ServiceBase):
             "consistent": [],
             "consistent_count": 0,
             "states": {},
+            "possible": {},
             "valid": None,
             "note": None,
+            "warnings": warnings,
         }
         if n not in self.atlases or degenerate.any():
             out["valid"] = find_violation(s) is None if n <= 12 else None
@@ -123,14 +136,10 @@ class ClassifyOps(ServiceBase):
             out["consistent"] = [out["signs"]]
             out["consistent_count"] = 1
             out["states"] = out["stratum"]["states"]
+            out["possible"] = {"strata": 1, **{kind: 1 for kind in atlas.strat.states}}
             return out
         found = atlas.consistent(s, degenerate)
-        out["consistent_count"] = int(found.size)
-        out["consistent"] = [self._signs(c, n) for c in atlas.codes[found[: self.limits.max_consistent]]]
-        for kind, labels in atlas.strat.states.items():
-            uniq = np.unique(np.asarray(labels)[found])
-            if uniq.size == 1:
-                out["states"][kind] = self._signs(uniq[0], n)
+        self._summarise(out, atlas, found)
         out["note"] = (
             f"{len(out['degenerate'])} triple(s) lie on a wall"
             + (f" or within {tolerance} of one" if tolerance > 0 else "")
@@ -141,14 +150,28 @@ class ClassifyOps(ServiceBase):
         )
         return out
 
-    def classify_many(self, configurations: Sequence, tolerance: float = 0.0, normal=None) -> list[dict]:
+    def _summarise(self, out: dict, atlas, found: np.ndarray) -> None:
+        """consistent (capped), consistent_count, states all agree on, possible counts."""
+        n = atlas.n
+        out["consistent_count"] = int(found.size)
+        out["consistent"] = [self._signs(c, n) for c in atlas.codes[found[: self.limits.max_consistent]]]
+        out["possible"] = {"strata": int(found.size)}
+        for kind, labels in atlas.strat.states.items():
+            uniq = np.unique(np.asarray(labels)[found])
+            out["possible"][kind] = int(uniq.size)
+            if uniq.size == 1:
+                out["states"][kind] = self._signs(uniq[0], n)
+
+    def classify_many(
+        self, configurations: Sequence, tolerance: float = 0.0, normal=None, *, up=None, row_format=None
+    ) -> list[dict]:
         """:meth:`classify` for each configuration; errors name the configuration's index.
 
         Vectorised: see :meth:`classify_keys`; every answer is a fresh dict.
         """
         return [
             self._answer_copy(self.stratum_answer(*r)) if isinstance(r, tuple) else r
-            for r in self.classify_keys(configurations, tolerance, normal)
+            for r in self.classify_keys(configurations, tolerance, normal, up=up, row_format=row_format)
         ]
 
     def stratum_answer(self, n: int, index: int) -> dict:
@@ -171,8 +194,10 @@ class ClassifyOps(ServiceBase):
                 "consistent": [body["signs"]],
                 "consistent_count": 1,
                 "states": body["states"],
+                "possible": {"strata": 1, **{kind: 1 for kind in atlas.strat.states}},
                 "valid": True,
                 "note": None,
+                "warnings": [],
             }
             if len(cache) < _ANSWER_CACHE_MAX:
                 cache[key] = hit
@@ -183,9 +208,19 @@ class ClassifyOps(ServiceBase):
         st = a["stratum"]
         states = dict(st["states"])
         stratum = {**st, "witness": [list(w) for w in st["witness"]], "states": states}
-        return {**a, "degenerate": [], "stratum": stratum, "consistent": list(a["consistent"]), "states": states}
+        return {
+            **a,
+            "degenerate": [],
+            "stratum": stratum,
+            "consistent": list(a["consistent"]),
+            "states": states,
+            "possible": dict(a["possible"]),
+            "warnings": [],
+        }
 
-    def classify_keys(self, configurations: Sequence, tolerance: float = 0.0, normal=None) -> list:
+    def classify_keys(
+        self, configurations: Sequence, tolerance: float = 0.0, normal=None, *, up=None, row_format=None
+    ) -> list:
         """The batch behind :meth:`classify_many`: per configuration, ``(n, index)`` when it lies
         in stored stratum ``index`` (its answer is :meth:`stratum_answer`), else the answer dict.
 
@@ -202,41 +237,44 @@ class ClassifyOps(ServiceBase):
         ok_tolerance = isinstance(tolerance, (int, float)) and np.isfinite(tolerance) and tolerance >= 0
         if ok_tolerance:
             for rows, arr in _shape_groups(configurations):
-                for r, key in zip(rows.tolist(), self._keys_of(arr, tolerance, normal)):
+                for r, key in zip(rows.tolist(), self._keys_of(arr, tolerance, normal, up, row_format)):
                     out[r] = key
         for i, r in enumerate(out):
             if r is None:
                 try:
-                    out[i] = self.classify(configurations[i], tolerance, normal)
+                    out[i] = self.classify(configurations[i], tolerance, normal, up=up, row_format=row_format)
                 except ClothstrataError as exc:
                     exc.args = (f"configurations[{i}]: {exc.args[0]}",) + exc.args[1:]
                     raise
         return out
 
-    def _keys_of(self, arr: np.ndarray, tolerance: float, normal) -> list:
+    def _keys_of(self, arr: np.ndarray, tolerance: float, normal, up=None, row_format=None) -> list:
         """(n, index) per configuration of a (B, n, d) float array, None where :meth:`classify`
-        must decide (an error, a wall or near one, no stored stratum)."""
+        must decide (an error, a warning, a wall or near one, no stored stratum)."""
         b, n, d = arr.shape
         none = [None] * b
-        if n not in self.atlases or n > self.limits.max_points or d not in (2, 3):
+        if n not in self.atlases or n > self.limits.max_points:
             return none
-        if d == 2:
-            if normal is not None:
-                return none
-            q = arr
-        elif normal is None:
-            q = arr[..., :2]
-        else:
-            nrm = np.asarray(normal, dtype=np.float64)
-            if nrm.shape == (3,) and nrm[0] == 0 and nrm[1] == 0 and nrm[2] > 0:
-                q = arr[..., :2]
-            else:  # the same projection as classify, one configuration at a time
-                try:
-                    q = np.stack([project(c, normal) for c in arr])
-                except ClothstrataError:
+        try:
+            arr = rows_to_points(arr, row_format)
+            frame = check_up(up, normal)
+            d = arr.shape[2]
+            if d == 2:
+                if normal is not None or frame != "z":
                     return none
+                q = arr
+            elif isinstance(frame, str):
+                q = to_plane(np.nan_to_num(arr), frame)
+            else:  # the same projection as classify, one configuration at a time
+                q = np.stack([to_plane(c, normal=normal) for c in np.nan_to_num(arr)])
+        except ClothstrataError:
+            return none
         fine = np.isfinite(arr).all(axis=(1, 2))
         q = np.where(fine[:, None, None], q, 0.0)
+        if d == 3:  # configurations that would carry a plane warning take classify's path
+            coords = np.where(fine[:, None, None], arr, 0.0) @ plane_basis(frame).T
+            spread = coords.max(axis=1) - coords.min(axis=1)
+            fine &= ~(spread[:, 2] > np.minimum(spread[:, 0], spread[:, 1]))
         a, c = np.triu_indices(n, 1)
         fine &= ~(q[:, a, :] == q[:, c, :]).all(axis=2).any(axis=1)  # coincident points
         s = orientation_signs(q)
@@ -247,15 +285,25 @@ class ClassifyOps(ServiceBase):
         fine &= index >= 0
         return [(n, int(x)) if f else None for f, x in zip(fine.tolist(), index.tolist())]
 
-    def classify_array(self, points: np.ndarray) -> dict[str, np.ndarray]:
+    def classify_array(
+        self, points, *, up: str | None = None, normal=None, row_format: str | None = None, strings: bool = False
+    ) -> dict[str, Any]:
         """Vectorised exact classification of a (B, n, 2) array, for notebooks and benchmarks.
+
+        3D arrays (B, n, 3) are seen from above along ``up`` or ``normal``; (B, n, 4) rows need
+        ``row_format="xyzw"`` (see :mod:`service.core.frames`).
 
         Returns ``signs`` (B, C(n,3)) int8, ``index`` (B,) stratum indices (-1 where some sign
         is 0) and, per state kind, (B,) label codes (-1 likewise). No coincidence check.
+        Codes are bit masks of the ``-`` signs, first sign most significant:
+        ``service.core.signs.decode(code, n)`` gives the int8 vector and
+        ``service.ops.base._code_string(code, C(n, 3))`` the string; with ``strings=True`` the
+        answer also holds ``strings`` (the B sign strings, ``0`` on a wall) and ``state_strings``
+        (kind -> B labels, None where on a wall).
         """
-        p = np.asarray(points)
-        if p.ndim != 3 or p.shape[-1] != 2:
-            raise InvalidInput(f"points must have shape (B, n, 2); got {list(p.shape)}")
+        p = to_plane(points, up, normal, row_format)
+        if p.ndim != 3:
+            raise InvalidInput(f"points must have shape (B, n, 2), (B, n, 3) or (B, n, 4); got {list(np.shape(points))}")
         atlas = self.atlas(p.shape[1])
         s = orientation_signs(p)
         wall = (s == 0).any(axis=1)
@@ -264,5 +312,10 @@ class ClassifyOps(ServiceBase):
         out = {"signs": s, "index": index}
         for kind, labels in atlas.strat.states.items():
             out[kind] = np.where(index >= 0, np.asarray(labels)[np.maximum(index, 0)], -1)
+        if strings:
+            n = p.shape[1]
+            out["strings"] = [to_string(row) for row in s]
+            out["state_strings"] = {
+                kind: [None if c < 0 else self._signs(c, n) for c in out[kind].tolist()] for kind in atlas.strat.states
+            }
         return out
-

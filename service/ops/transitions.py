@@ -20,7 +20,9 @@ class TransitionOps(ServiceBase):
         if "signs" in spec and spec["signs"] is not None:
             return self.lookup(spec["signs"])
         if "points" in spec and spec["points"] is not None:
-            c = self.classify(spec["points"], 0.0, spec.get("normal"))
+            c = self.classify(
+                spec["points"], 0.0, spec.get("normal"), up=spec.get("up"), row_format=spec.get("row_format")
+            )
             if c["stratum"] is None:
                 if c["degenerate"]:
                     walls = ", ".join("".join(map(str, t)) for t in c["degenerate"])

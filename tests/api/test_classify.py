@@ -27,8 +27,10 @@ def test_square_is_sigma_star(client):
         "consistent": ["++++"],
         "consistent_count": 1,
         "states": ALL_PLUS_4,
+        "possible": {"strata": 1, "sn": 1, "sigma": 1, "cyclic": 1},
         "valid": True,
         "note": None,
+        "warnings": [],
     }
 
 
@@ -58,8 +60,10 @@ def test_exact_zero_lists_both_resolutions(client):
         "consistent": ["+++++--+++", "++++---+++"],
         "consistent_count": 2,
         "states": {},
+        "possible": {"strata": 2, "sn": 2, "sigma": 2, "cyclic": 2, "gamma_mn_4": 2, "gamma_nm_4": 2},
         "valid": True,
         "note": "1 triple(s) lie on a wall; 2 stored strata resolve them; states listed are those all of them share",
+        "warnings": [],
     }
 
 

@@ -26,9 +26,9 @@ def _raw(client, path, text):
         ([[0, 0], [1, 0], [2**60, 1]], ["body", "points", 2, 0],
          "an integer coordinate must have |x| <= 2**53 to be represented exactly"),
         ([[0, 0], [1, 0], [1]], ["body", "points", 2], "List should have at least 2 items after validation, not 1"),
-        ([[0, 0], [1, 0], [1, 2, 3, 4]], ["body", "points", 2], "List should have at most 3 items after validation, not 4"),
-        ([[0, 0], [1, 0], [0, 1, 0]], ["body"],
-         "points: every point must have the same number of coordinates (2 or 3); got [2, 3]"),
+        ([[0, 0], [1, 0], [1, 2, 3, 4, 5]], ["body", "points", 2], "List should have at most 4 items after validation, not 5"),
+        ([[0, 0], [1, 0], [1, 2, 3, 4]], ["body"], "points: every point must have the same number of coordinates; got [2, 4]"),
+        ([[0, 0], [1, 0], [0, 1, 0]], ["body"], "points: every point must have the same number of coordinates; got [2, 3]"),
     ],
 )
 def test_strict_coordinates(client, points, where, msg):

@@ -25,8 +25,13 @@ router = APIRouter(prefix="/v1", tags=["classify"])
         "Computes the exact sign of every orientation determinant d_ijk (exact for the float "
         "values given: a float filter with a proven error bound, and where it cannot decide an "
         "exact evaluation (error-free float expansions, or rationals at extreme magnitudes)). "
-        "3D points are projected onto the table plane z = 0 seen from above, or onto the plane "
-        "orthogonal to `normal`.\n\n"
+        "3D points are seen from above: looking down the `up` axis (`z` by default; `y` for SoftGym / "
+        "PyFleX), in a right-handed frame, so one cloth gives the same signs in any frame; an axis is an "
+        "exact coordinate selection. Or give `normal`: the plane orthogonal to it, seen from the side it "
+        "points to (a float rotation unless it is an axis; signs are exact for the projected floats). "
+        "Rows of 4 numbers (x, y, z, w) need `\"row_format\": \"xyzw\"` (the 4th column is ignored). "
+        "`warnings` says when the points do not lie roughly in the table plane (the spread along "
+        "`up` exceeds an in-plane spread) and which axis is likely meant.\n\n"
         "For 3 <= n <= the store's n_max the answer names the stratum and its states. A triple "
         "within `tolerance` of a wall (or exactly on one) is listed in `degenerate`, and "
         "`consistent` lists every stored stratum resolving those walls either way; `states` then "
@@ -38,10 +43,10 @@ router = APIRouter(prefix="/v1", tags=["classify"])
     responses=responses(400, 413, 422, 503),
 )
 def classify(svc: ServiceDep, body: Annotated[ClassifyRequest, Body(openapi_examples=CLASSIFY)]):
-    normal = body.normal
+    frame = {"up": body.up, "row_format": body.row_format}
     if body.configurations is not None:
-        return _batch_reply(svc, svc.classify_keys(body.configurations, body.tolerance, normal))
-    return reply(ClassifyResult, svc.classify(body.points, body.tolerance, normal))
+        return _batch_reply(svc, svc.classify_keys(body.configurations, body.tolerance, body.normal, **frame))
+    return reply(ClassifyResult, svc.classify(body.points, body.tolerance, body.normal, **frame))
 
 
 # per service: (n, stratum index) -> the JSON of that stratum's classify answer, validated once

@@ -10,7 +10,7 @@ its public models here.
 """
 
 from .classify import ClassifyBatch, ClassifyRequest, ClassifyResult
-from .common import Coord, Normal, Point, Signs, Strict, StrictInt, Tolerance
+from .common import Coord, InPlane, Normal, Point, Row, RowFormat, Signs, Strict, StrictInt, Tolerance, Up, check_rows
 from .mesh import (
     MeshBody,
     MeshDistance,
@@ -34,8 +34,13 @@ from .transitions import (
 
 __all__ = [
     "Coord",
+    "InPlane",
     "Normal",
     "Point",
+    "Row",
+    "RowFormat",
+    "Up",
+    "check_rows",
     "Signs",
     "Strict",
     "StrictInt",

@@ -4,28 +4,27 @@ from __future__ import annotations
 
 from pydantic import BaseModel, Field, model_validator
 
-from .common import Normal, Point, Strict, Tolerance, same_dim
+from .common import InPlane, Row, Tolerance, check_rows
 from .strata import Stratum
 
 __all__ = ["ClassifyRequest", "ClassifyResult", "ClassifyBatch"]
 
 
-class ClassifyRequest(Strict):
+class ClassifyRequest(InPlane):
     """One configuration (`points`) or a batch (`configurations`); points are p1..pn in order."""
 
-    points: list[Point] | None = Field(default=None, description="the configuration p1..pn")
-    configurations: list[list[Point]] | None = Field(default=None, description="a batch of configurations")
+    points: list[Row] | None = Field(default=None, description="the configuration p1..pn")
+    configurations: list[list[Row]] | None = Field(default=None, description="a batch of configurations")
     tolerance: Tolerance = 0.0
-    normal: Normal | None = None
 
     @model_validator(mode="after")
     def _one(self):
         if (self.points is None) == (self.configurations is None):
             raise ValueError("give exactly one of 'points' and 'configurations'")
         if self.points is not None:
-            same_dim(self.points, "points")
+            check_rows(self.points, self.row_format, "points")
         for i, c in enumerate(self.configurations or []):
-            same_dim(c, f"configurations[{i}]")
+            check_rows(c, self.row_format, f"configurations[{i}]")
         return self
 
 
@@ -38,8 +37,15 @@ class ClassifyResult(BaseModel):
     consistent: list[str] = Field(description="stored strata agreeing with every non-degenerate sign (capped)")
     consistent_count: int
     states: dict[str, str] = Field(description="kind -> state label, where every consistent stratum agrees")
+    possible: dict[str, int] = Field(
+        description="how many stored strata (`strata`) and states of each kind the consistent strata cover "
+        "(empty when n is not stored)"
+    )
     valid: bool | None = Field(description="the signs pass every 4- and 5-point relation (n <= 12)")
     note: str | None
+    warnings: list[str] = Field(
+        description="empty when all is well; e.g. the points do not lie roughly in the table plane of `up`"
+    )
 
 
 class ClassifyBatch(BaseModel):

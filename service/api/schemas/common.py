@@ -9,11 +9,25 @@ the operations (``service.ops.Limits``), not here, so that they are not reported
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
-__all__ = ["Coord", "StrictInt", "Point", "Signs", "Normal", "Tolerance", "Strict", "same_dim"]
+__all__ = [
+    "Coord",
+    "StrictInt",
+    "Point",
+    "Row",
+    "Signs",
+    "Normal",
+    "Up",
+    "RowFormat",
+    "Tolerance",
+    "Strict",
+    "InPlane",
+    "same_dim",
+    "check_rows",
+]
 
 _EXACT_INT = 2**53
 
@@ -46,6 +60,25 @@ Normal = Annotated[
     list[Coord],
     Field(min_length=3, max_length=3, description="normal of the projection plane (3D input; default [0, 0, 1]: the table seen from above)"),
 ]
+Up = Annotated[
+    Literal["z", "y", "x", "-z", "-y", "-x"],
+    Field(
+        description="the up axis of 3D points (default z; SoftGym / PyFleX: y). Frames are right-handed and "
+        "the cloth is seen from above, looking down this axis, so one cloth gives the same signs in any frame. "
+        "Exclusive with `normal`."
+    ),
+]
+RowFormat = Annotated[
+    Literal["xy", "xyz", "xyzw"],
+    Field(
+        description="what each row holds; `xyzw` takes rows of 4 numbers (SoftGym / PyFleX particles: x, y, z, "
+        "inverse mass) and ignores the 4th. Rows of 4 need it; `xy` / `xyz` only check the row length."
+    ),
+]
+Row = Annotated[
+    list[Coord],
+    Field(min_length=2, max_length=4, description="[x, y], [x, y, z], or [x, y, z, w] with `row_format` xyzw"),
+]
 Tolerance = Annotated[
     float,
     BeforeValidator(_coord),
@@ -55,6 +88,50 @@ Tolerance = Annotated[
 
 class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid")
+
+
+class InPlane(Strict):
+    """Where the table is, for bodies with 3D points: `up` or `normal` (not both), and `row_format`.
+
+    Bodies that take points inherit it; :func:`check_rows` checks their rows against it.
+    """
+
+    up: Up | None = None
+    normal: Normal | None = None
+    row_format: RowFormat | None = None
+
+    @model_validator(mode="after")
+    def _one_frame(self):
+        if self.up is not None and self.normal is not None:
+            raise ValueError("give 'up' or 'normal', not both")
+        return self
+
+
+_ROW_LENGTHS = {"xy": 2, "xyz": 3, "xyzw": 4}
+
+
+def check_rows(points, row_format: str | None, where: str, allow_null: bool = False) -> None:
+    """One clear error for rows of mixed length, rows of 4 without `row_format`, or nulls."""
+    dims = set()
+    for i, p in enumerate(points):
+        if p is None:
+            if not allow_null:
+                raise ValueError(f"{where}[{i}] is null: occluded points are accepted by /v1/classify only")
+            continue
+        dims.add(len(p))
+    if len(dims) > 1:
+        raise ValueError(f"{where}: every point must have the same number of coordinates; got {sorted(dims)}")
+    if not dims:
+        return
+    (dim,) = dims
+    if row_format is not None:
+        if dim != _ROW_LENGTHS[row_format]:
+            raise ValueError(f"{where}: row_format {row_format} means rows of {_ROW_LENGTHS[row_format]} numbers; got rows of {dim}")
+    elif dim == 4:
+        raise ValueError(
+            f'{where}: rows of 4 numbers: pass "row_format": "xyzw" for x, y, z, w rows (SoftGym / PyFleX '
+            "particles: x, y, z, inverse mass; the 4th column is ignored), or send [x, y] or [x, y, z] rows"
+        )
 
 
 def same_dim(points: list[list[float]], where: str) -> None:

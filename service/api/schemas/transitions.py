@@ -4,33 +4,31 @@ from __future__ import annotations
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from .common import Normal, Point, Signs, Strict, StrictInt, same_dim
+from .common import InPlane, Row, Signs, Strict, StrictInt, check_rows
 
 __all__ = ["SourceSpec", "TargetSpec", "StateRef", "TransitionRequest", "Crossing", "PathStep", "TargetState", "Transition"]
 
 
-class SourceSpec(Strict):
+class SourceSpec(InPlane):
     """A stratum by its signs, or a configuration (which must not lie on a wall)."""
 
     signs: Signs | None = None
-    points: list[Point] | None = None
-    normal: Normal | None = None
+    points: list[Row] | None = None
 
     @model_validator(mode="after")
     def _one(self):
         if (self.signs is None) == (self.points is None):
             raise ValueError("give exactly one of 'signs' and 'points'")
         if self.points is not None:
-            same_dim(self.points, "points")
+            check_rows(self.points, self.row_format, "points")
         return self
 
 
-class TargetSpec(Strict):
+class TargetSpec(InPlane):
     """A stratum (`signs`), a configuration (`points`), or a state (`state` label and `kind`)."""
 
     signs: Signs | None = None
-    points: list[Point] | None = None
-    normal: Normal | None = None
+    points: list[Row] | None = None
     state: Signs | None = Field(default=None, description="a state label: the nearest member is the target")
     kind: str | None = Field(default=None, max_length=64, description="the state's kind (default: `over`, else `sn`)")
 
@@ -42,7 +40,7 @@ class TargetSpec(Strict):
         if self.kind is not None and self.state is None:
             raise ValueError("'kind' goes with 'state'")
         if self.points is not None:
-            same_dim(self.points, "points")
+            check_rows(self.points, self.row_format, "points")
         return self
 
 
