@@ -126,7 +126,10 @@ def test_3d_projection_and_normal(client):
 def test_coincident_after_projection(client):
     r = client.post("/v1/classify", json={"points": [[0, 0, 0], [1, 0, 0], [0, 0, 1]], "normal": [0, 0, 1]})
     assert r.status_code == 422 and r.json()["pairs"] == [[1, 3]]
-    assert r.json()["detail"] == "coincident points: p1 = p3 (after projection onto the table plane)"
+    assert r.json()["detail"] == (
+        "coincident points: p1 = p3 (after projection onto the table plane); the points spread 1 along the up "
+        "axis z but only 0 along y: they do not lie roughly in the table plane; did you mean up: y (or -y)?"
+    )
 
 
 def _oracle_signs(pts):
