@@ -62,7 +62,7 @@ def test_answers_are_fresh_dicts(svc):
     [
         ([[0, 0], [0, 0], [1, 0]], CoincidentPoints, "configurations[2]: coincident points: p1 = p2"),
         ([[0, 0], [1, 0]], InvalidInput, "configurations[2]: a configuration needs at least 3 points; got 2"),
-        ([[0, 0, 1], [1, 0, 5], [0, 0, 2]], CoincidentPoints, "configurations[2]: coincident points: p1 = p3 (after projection onto the table plane)"),
+        ([[0, 0, 1], [3, 3, 1], [0, 0, 2]], CoincidentPoints, "configurations[2]: coincident points: p1 = p3 (after projection onto the table plane)"),
         ([[i, i * i] for i in range(65)], PayloadTooLarge, "configurations[2]: a configuration has at most 64 points; got 65"),
     ],
 )

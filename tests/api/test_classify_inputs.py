@@ -104,3 +104,16 @@ def test_classify_array_3d_and_strings(svc):
     with pytest.raises(InvalidInput, match='pass "row_format": "xyzw"'):
         svc.classify_array(batch)
     assert (svc.classify_array(batch[..., :3], up="y")["signs"] == out["signs"]).all()
+
+
+def test_batches_with_up_and_row_format_answer_as_one_by_one(svc, client):
+    rng = np.random.default_rng(5)
+    flat = rng.random((30, 5, 4)) * np.array([1.0, 0.02, 1.0, 1.0])  # y up: small spread along y
+    steep = rng.random((10, 5, 4))  # no plane: warnings
+    batch = np.concatenate([flat, steep]).tolist()
+    for up in ("y", "-y", "z", None):
+        one = [svc.classify(c, up=up, row_format="xyzw") for c in batch]
+        assert svc.classify_many(batch, up=up, row_format="xyzw") == one
+    assert sum(bool(a["warnings"]) for a in one) >= 30  # the y-up cloths seen along z all warn
+    r = client.post("/v1/classify", json={"configurations": batch, "up": "y", "row_format": "xyzw"})
+    assert r.json()["results"] == [svc.classify(c, up="y", row_format="xyzw") for c in batch]
