@@ -1,6 +1,6 @@
 """The ``clothstrata`` command: a thin layer over ``service.store`` (and ``service.api``).
 
-    clothstrata build [--n-max 6] [--adjacency exact|paper] [--database-url URL]
+    clothstrata build [--n-max 6] [--adjacency exact|paper] [--database-url URL] [--quiet] [--no-wait]
     clothstrata tables [--database-url URL]
     clothstrata export strata|adjacencies --n N [--database-url URL]
     clothstrata serve [--host 127.0.0.1] [--port 8000] [--database-url URL]
@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from collections.abc import Sequence
 
 __all__ = ["main", "format_tables", "build_parser"]
@@ -79,7 +80,10 @@ def build_parser() -> argparse.ArgumentParser:
         default="exact",
         help="exact: every realisable wall (default); paper: the paper's Algorithm 1",
     )
-    b.add_argument("--quiet", action="store_true", help="no progress bar")
+    b.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    b.add_argument(
+        "--no-wait", action="store_true", help="fail at once if another build of the store is running (default: wait)"
+    )
     db(b)
 
     t = sub.add_parser("tables", help="print Tables 1 and 2 from an existing store")
@@ -145,29 +149,55 @@ def format_tables(info: dict) -> str:
 
 
 class _Bars:
-    """One tqdm bar per stage of the build, on stderr."""
+    """Build progress on stderr: one bar per n, one for writing, one for re-verifying the file.
 
-    def __init__(self, enabled: bool):
+    On a terminal each is a tqdm bar that stays when done (a handful of lines); otherwise (a
+    log, a container) each prints one line when it is done.
+    """
+
+    _DONE = {"write": "store written", "verify store": "store re-verified from the file"}
+
+    def __init__(self, enabled: bool, tty: bool | None = None):
         self.enabled = enabled
-        self.stage = None
+        self.tty = sys.stderr.isatty() if tty is None else tty
+        self.group = None
         self.bar = None
+        self.t0 = 0.0
 
     def __call__(self, stage: str, done: int, total: int) -> None:
         if not self.enabled:
             return
-        from tqdm import tqdm
-
-        if stage != self.stage or self.bar is None or self.bar.total != total:
+        group = stage.split(" ", 1)[0] if stage.startswith("n=") else stage
+        if group != self.group:
             self.close()
-            self.stage = stage
-            self.bar = tqdm(total=total, desc=stage, unit="", leave=False, file=sys.stderr, dynamic_ncols=True)
+            self.group, self.t0 = group, time.perf_counter()
+        if not self.tty:
+            return
+        if self.bar is None:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, desc=stage, unit="", leave=True, file=sys.stderr, dynamic_ncols=True)
+        elif self.bar.total != total:
+            self.bar.reset(total=total)
+        self.bar.set_description_str(stage, refresh=False)
         self.bar.n = done
         self.bar.refresh()
 
     def close(self) -> None:
+        if self.group is None:
+            return
         if self.bar is not None:
             self.bar.close()
             self.bar = None
+        else:
+            what = self._DONE.get(self.group, f"{self.group} computed and verified")
+            print(f"{PROG}: {what} ({time.perf_counter() - self.t0:.1f} s)", file=sys.stderr, flush=True)
+        self.group = None
+
+    def notify(self, message: str) -> None:
+        if self.enabled:
+            self.close()
+            print(f"{PROG}: {message}", file=sys.stderr, flush=True)
 
 
 # ------------------------------------------------------------------------------ commands
@@ -178,9 +208,14 @@ def _cmd_build(args) -> int:
 
     bars = _Bars(enabled=not args.quiet)
     try:
-        info = build_store(args.database_url, n_max=args.n_max, mode=args.adjacency, progress=bars)
+        info = build_store(
+            args.database_url, n_max=args.n_max, mode=args.adjacency, progress=bars,
+            wait=not args.no_wait, notify=bars.notify,
+        )
     finally:
         bars.close()
+    if args.quiet:
+        return 0
     print(
         f"built {info['database_url']} in {info['timings']['total']:.1f} s "
         f"(sha256 {info['content_sha256'][:16]}...)"
@@ -261,9 +296,9 @@ def _cmd_serve(args) -> int:
         print(f"{PROG}: no store yet; building it (exact, n <= 6)", file=sys.stderr)
         from service.store.build import build_store
 
-        bars = _Bars(enabled=sys.stderr.isatty())
+        bars = _Bars(enabled=True)
         try:
-            build_store(url, n_max=6, mode="exact", progress=bars)
+            build_store(url, n_max=6, mode="exact", progress=bars, notify=bars.notify)
         finally:
             bars.close()
     try:

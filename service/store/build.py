@@ -8,6 +8,11 @@ previous store is left as it was. For other databases (PostgreSQL) everything, s
 included, is written in one transaction with ``build_info`` last; a reader treats a database
 without a complete ``build_info`` as not ready.
 
+The ``paper_missed_n<n>.jsonl`` files are written in full (to temporary names) before the store
+is renamed into place or committed, and renamed beside it only after: a failure while writing
+them (a full disk) leaves the previous store and its files as they were. A whole build holds
+the build lock (:mod:`service.store.locking`), and removes the temporary files of killed builds.
+
 The functions a notebook uses:
 
 - :func:`build_store` -- compute and write (what ``clothstrata build`` runs);
@@ -34,8 +39,10 @@ import service
 from service.core.model import Stratification
 
 from . import models as m
-from .content import ContentHasher, canonical, content_rows, counts_of, json_default, jsonable, tables_from_counts
+from .content import ContentHasher, canonical, content_rows, counts_of, jsonable, tables_from_counts
 from .errors import BuildError, StoreError, StoreUnavailable
+from .locking import build_lock
+from .missed import MissedFiles
 from .migrate import upgrade_head
 from .paths import display_url, resolve_url, sqlite_path
 from .verify import check_witnesses, first_difference
@@ -53,11 +60,18 @@ __all__ = [
 N_MIN, N_MAX = 3, 6
 MODES = ("exact", "paper")
 
-#: progress(stage, done, total), e.g. for a tqdm bar per stage
+#: progress(stage, done, total), e.g. for a tqdm bar per stage; the stages of one n are
+#: named "n=<n> <what>" ("n=6 wall witnesses", "n=6 verify"), then "write", "verify store"
 Progress = Callable[[str, int, int], None]
+#: notify(message): what a build says while it waits for the lock or cleans up
+Notify = Callable[[str], None]
 
 
 def _noop(stage: str, done: int, total: int) -> None:
+    pass
+
+
+def _quiet(message: str) -> None:
     pass
 
 
@@ -89,11 +103,11 @@ def compute_stratifications(
     timings: dict[str, float] = {}
     for n in range(N_MIN, int(n_max) + 1):
         t0 = time.perf_counter()
-        s = build_stratification(n, mode=mode, progress=progress)
+        s = build_stratification(n, mode=mode, progress=lambda st, d, t, n=n: progress(f"n={n} {st}", d, t))
         t1 = time.perf_counter()
-        progress(f"verify n={n}", 0, 1)
+        progress(f"n={n} verify", 0, 1)
         verify_stratification(s)
-        progress(f"verify n={n}", 1, 1)
+        progress(f"n={n} verify", 1, 1)
         t2 = time.perf_counter()
         strats[n] = s
         timings[f"build_n{n}"] = round(t1 - t0, 4)
@@ -108,24 +122,37 @@ def build_store(
     progress: Progress | None = None,
     *,
     missed_dir: str | os.PathLike | None = None,
+    wait: bool = True,
+    notify: Notify | None = None,
 ) -> dict:
     """Compute n = 3..n_max in ``mode`` ("exact" or "paper") and write the store.
 
     ``url_or_path``: a SQLAlchemy URL or a SQLite file path; None is the default store
     (``$CLOTHSTRATA_DATABASE_URL`` or ``./data/clothstrata.sqlite``). Returns the build_info
     dict as stored (plus ``"database_url"`` and ``"paper_missed_files"``, absolute paths).
+    While another build of the same store runs, waits for it (``notify`` is told why), or
+    raises ``BuildBusy`` with ``wait=False``.
     """
     _check_parameters(n_max, mode)
     url = resolve_url(url_or_path)
     _preflight(url)  # fail fast, before spending the build time
-    t0 = time.perf_counter()
-    strats, timings = compute_stratifications(n_max, mode, progress)
-    timings["compute"] = round(time.perf_counter() - t0, 4)
-    info = write_store(
-        url, strats, mode=mode, timings=timings, progress=progress, missed_dir=missed_dir
-    )
+    with build_lock(url, _missed_dir(url, missed_dir), wait=wait, notify=notify):
+        t0 = time.perf_counter()
+        strats, timings = compute_stratifications(n_max, mode, progress)
+        timings["compute"] = round(time.perf_counter() - t0, 4)
+        info = _write_store(
+            url, strats, mode=mode, timings=timings, progress=progress, missed_dir=missed_dir, notify=notify
+        )
     info["timings"]["total"] = round(time.perf_counter() - t0, 4)  # reported, not stored
     return info
+
+
+def _missed_dir(url: str, missed_dir) -> Path:
+    """Where the paper_missed files go: ``missed_dir``, else beside a SQLite store, else ./data."""
+    if missed_dir is not None:
+        return Path(missed_dir).absolute()
+    target = sqlite_path(url)
+    return target.absolute().parent if target is not None else Path("data").absolute()
 
 
 def _paper_tables() -> tuple[dict, dict]:
@@ -264,12 +291,25 @@ def write_store(
     timings: dict | None = None,
     progress: Progress | None = None,
     missed_dir: str | os.PathLike | None = None,
+    wait: bool = True,
+    notify: Notify | None = None,
 ) -> dict:
     """Write Stratifications (one per n, same mode) to the store and verify what was written.
 
     Every witness is re-checked (:func:`check_witnesses`) before anything is written, and
     again from the written database. Returns the build_info dict (see :func:`build_store`).
+    Holds the build lock meanwhile (``wait``, ``notify``: as for :func:`build_store`).
     """
+    url = resolve_url(url_or_path)
+    if sqlite_path(url) is not None:
+        _preflight(url)
+    with build_lock(url, _missed_dir(url, missed_dir), wait=wait, notify=notify):
+        return _write_store(
+            url, strats, mode=mode, timings=timings, progress=progress, missed_dir=missed_dir, notify=notify
+        )
+
+
+def _write_store(url, strats, *, mode, timings, progress, missed_dir, notify) -> dict:
     t_start = time.perf_counter()
     progress = progress or _noop
     if not strats:
@@ -282,7 +322,6 @@ def write_store(
         if s.n != n:
             raise StoreError(f"stratification for n={n} says n={s.n}")
         check_witnesses(s)
-    url = resolve_url(url_or_path)
     target = sqlite_path(url)
 
     counts = counts_of(strats)
@@ -315,14 +354,20 @@ def write_store(
         },
     }
     total = _total_rows(counts)
+    files = MissedFiles(_missed_dir(url, missed_dir), missed)
+    removed = files.remove_stale(target.absolute().name if target is not None else None)
+    if removed:
+        notify = notify or _quiet
+        notify(
+            f"removed {len(removed)} temporary file(s) of killed builds "
+            f"({sum(size for _, size in removed) / 1e6:.1f} MB): {', '.join(p.name for p, _ in removed)}"
+        )
     if target is not None:
-        info = _write_sqlite(target, strats, info, progress, total, t_start)
-        out_dir = Path(missed_dir) if missed_dir is not None else target.parent
+        info = _write_sqlite(target, strats, info, progress, total, t_start, files)
     else:
-        info = _write_server(url, strats, info, progress, total, t_start)
-        out_dir = Path(missed_dir) if missed_dir is not None else Path("data")
+        info = _write_server(url, strats, info, progress, total, t_start, files)
     info["database_url"] = display_url(url)
-    info["paper_missed_files"] = _write_missed(out_dir, missed)
+    info["paper_missed_files"] = files.written
     return info
 
 
@@ -374,7 +419,7 @@ def _fsync(path: Path, directory: bool = False) -> None:
 
 
 def _write_sqlite(
-    target: Path, strats, info: dict, progress: Progress, total: int, t_start: float
+    target: Path, strats, info: dict, progress: Progress, total: int, t_start: float, files: MissedFiles
 ) -> dict:
     target = target.absolute()
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -396,7 +441,9 @@ def _write_sqlite(
         t_verify = _verify_written("sqlite:///" + tmp.as_posix(), strats, info, progress)
         info["timings"]["verify_store"] = round(t_verify, 4)  # reported, not stored
         _fsync(tmp)
+        files.prepare()  # in full before the rename: a full disk fails the build here
         os.replace(tmp, target)
+        files.commit()  # renames only
         _fsync(target.parent, directory=True)
         return info
     except BaseException:
@@ -404,10 +451,13 @@ def _write_sqlite(
             engine.dispose()
         for p in leftovers:
             p.unlink(missing_ok=True)
+        files.discard()
         raise
 
 
-def _write_server(url: str, strats, info: dict, progress: Progress, total: int, t_start: float) -> dict:
+def _write_server(
+    url: str, strats, info: dict, progress: Progress, total: int, t_start: float, files: MissedFiles
+) -> dict:
     try:
         engine = create_engine(url)
     except (SQLAlchemyError, ImportError) as exc:
@@ -420,46 +470,27 @@ def _write_server(url: str, strats, info: dict, progress: Progress, total: int, 
                 f"cannot connect to {display_url(url)}: {str(exc).splitlines()[0]}", "unreachable"
             ) from None
         t0 = time.perf_counter()
-        with conn, conn.begin():  # schema and rows in one transaction; build_info last
-            upgrade_head(conn)
-            for t in reversed(m.metadata.sorted_tables):  # replace a previous build
-                conn.execute(delete(t))
-            sha = _write_content(conn, strats, progress, total)
-            info = _finish_info(info, sha, time.perf_counter() - t0, t_start)
-            _write_info(conn, info)
+        try:
+            with conn, conn.begin():  # schema and rows in one transaction; build_info last
+                upgrade_head(conn)
+                for t in reversed(m.metadata.sorted_tables):  # replace a previous build
+                    conn.execute(delete(t))
+                sha = _write_content(conn, strats, progress, total)
+                info = _finish_info(info, sha, time.perf_counter() - t0, t_start)
+                _write_info(conn, info)
+                files.prepare()  # in full before the commit
+        except BaseException:
+            files.discard()
+            raise
         try:
             t_verify = _verify_written(url, strats, info, progress)
         except BaseException:
+            files.discard()
             with engine.begin() as conn:  # what was written is wrong: mark it not ready
                 conn.execute(delete(m.BuildInfo.__table__))
             raise
+        files.commit()
         info["timings"]["verify_store"] = round(t_verify, 4)
         return info
     finally:
         engine.dispose()
-
-
-def _write_missed(out_dir: Path, missed: dict[str, list | None]) -> dict[str, str]:
-    """Write each nonempty ``paper_missed`` list to ``paper_missed_n<n>.jsonl``; remove a stale
-    file for an n where this build found none or (paper mode) did not compare. Returns
-    {n: absolute path}."""
-    written = {}
-    for n, rows in missed.items():
-        path = (out_dir / f"paper_missed_n{n}.jsonl").absolute()
-        if not rows:
-            path.unlink(missing_ok=True)
-            continue
-        out_dir.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}")
-        try:
-            with open(tmp, "w", encoding="utf-8") as f:
-                for r in rows:
-                    f.write(json.dumps(r, separators=(",", ":"), default=json_default) + "\n")
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            tmp.unlink(missing_ok=True)
-            raise
-        written[n] = str(path)
-    return written

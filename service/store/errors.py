@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["StoreError", "StoreUnavailable", "BuildError"]
+__all__ = ["StoreError", "StoreUnavailable", "BuildError", "BuildBusy"]
 
 
 class StoreError(Exception):
@@ -14,10 +14,11 @@ class StoreUnavailable(StoreError):
 
     kinds: ``missing`` (no file / empty database), ``unreachable`` (cannot connect),
     ``schema`` (another schema version), ``incomplete`` (build_info missing or partial),
-    ``counts`` (row counts differ from build_info), ``sha256`` (content hash differs).
+    ``counts`` (row counts differ from build_info), ``sha256`` (content hash differs),
+    ``corrupt`` (SQLite's integrity check of the file fails).
     """
 
-    KINDS = ("missing", "unreachable", "schema", "incomplete", "counts", "sha256")
+    KINDS = ("missing", "unreachable", "schema", "incomplete", "counts", "sha256", "corrupt")
 
     def __init__(self, reason: str, kind: str = "missing"):
         super().__init__(reason)
@@ -27,3 +28,7 @@ class StoreUnavailable(StoreError):
 
 class BuildError(StoreError):
     """The build failed after computing (verification of what was written, I/O)."""
+
+
+class BuildBusy(StoreError):
+    """Another build of the same store is running (raised when the build was told not to wait)."""

@@ -38,11 +38,17 @@ __all__ = ["open_store", "StoreReader", "readonly_sqlite_engine"]
 
 
 def readonly_sqlite_engine(path: str | os.PathLike) -> Engine:
-    """An engine on a SQLite file opened with ``mode=ro``: every write fails."""
+    """An engine on a SQLite file opened with ``mode=ro``: every write fails.
+
+    Temporary tables and sorts stay in memory (``temp_store=MEMORY``): a reader never writes a
+    file, so a read-only root file system (no writable /tmp) serves as well.
+    """
     uri = "file:" + quote(Path(path).absolute().as_posix()) + "?mode=ro"
 
     def connect():
-        return sqlite3.connect(uri, uri=True, check_same_thread=False)
+        con = sqlite3.connect(uri, uri=True, check_same_thread=False)
+        con.execute("PRAGMA temp_store=MEMORY")
+        return con
 
     # a file URL (not "sqlite://") so SQLAlchemy pools connections as for a file database
     return create_engine("sqlite:///" + Path(path).absolute().as_posix(), creator=connect)
@@ -129,9 +135,12 @@ class StoreReader:
         self._info = info
 
     def check(self) -> None:
-        """Row counts per n and table, and the content sha256, against build_info."""
+        """SQLite's ``quick_check`` of the file, then row counts per n and table, and the content
+        sha256, against build_info."""
         info = self.build_info()
         where = display_url(self.url)
+        if self.engine.dialect.name == "sqlite":
+            self._quick_check(where)
         expected = {
             (int(n), t): c[t]
             for n, c in info["counts"].items()
@@ -180,6 +189,19 @@ class StoreReader:
                 f"{where}: content sha256 {hasher.hexdigest()[:12]}... differs from build_info's "
                 f"{str(info['content_sha256'])[:12]}... (the store was modified; rebuild it)",
                 "sha256",
+            )
+
+    def _quick_check(self, where: str) -> None:
+        """Every page of the file is a well-formed part of its b-trees (a zeroed or torn page
+        fails), in one pass over the file; the sha256 check reads only the content rows."""
+        try:
+            with self.engine.connect() as conn:
+                problems = [r[0] for r in conn.exec_driver_sql("PRAGMA quick_check(3)")]
+        except SQLAlchemyError as exc:
+            problems = [str(getattr(exc, "orig", None) or exc).splitlines()[0]]
+        if problems != ["ok"]:
+            raise StoreUnavailable(
+                f"{where} is corrupt (SQLite integrity check: {'; '.join(problems)}); rebuild it", "corrupt"
             )
 
     def _connect(self):

@@ -305,7 +305,8 @@ def test_progress_reports_every_stage(tmp_path):
     build_store(tmp_path / "x.sqlite", n_max=4, progress=progress)
     assert seen["write"][0] == seen["write"][1] == 2 + 1 + 14 + 24 + (2 + 2 + 1) + 3 * 2 + (2 + 5 + 5) + 3 * 14 + 3 + 9
     assert seen["verify store"] == (2, 2)
-    assert seen["verify n=4"] == (1, 1)
+    assert seen["n=4 verify"] == (1, 1)
+    assert {s.split(" ", 1)[0] if s.startswith("n=") else s for s in seen} == {"n=3", "n=4", "write", "verify store"}
 
 
 def test_missed_files_go_beside_the_store(tmp_path, stratifications_n5):

@@ -1,6 +1,7 @@
 """The clothstrata command: exact output, one-line errors, exit statuses."""
 
 import json
+import re
 import subprocess
 import sys
 import types
@@ -132,10 +133,23 @@ def test_export_adjacencies(capsys, store_path_n5):
         assert sign_string(r["witness"]) == r["a"][:pos] + "0" + r["a"][pos + 1 :]
 
 
+def test_build_quiet_prints_nothing(capsys, tmp_path):
+    path = tmp_path / "q.sqlite"
+    assert run(capsys, "build", "--n-max", "4", "--quiet", "--database-url", str(path)) == (0, "", "")
+    assert path.is_file()
+
+
 def test_build_command(capsys, tmp_path):
     path = tmp_path / "b.sqlite"
-    status, out, err = run(capsys, "build", "--n-max", "4", "--quiet", "--database-url", str(path))
-    assert (status, err) == (0, "")
+    status, out, err = run(capsys, "build", "--n-max", "4", "--database-url", str(path))
+    assert status == 0
+    # not a terminal: one line per step, when it is done
+    assert [re.sub(r"\(\d+\.\d s\)$", "(t)", x) for x in err.splitlines()] == [
+        "clothstrata: n=3 computed and verified (t)",
+        "clothstrata: n=4 computed and verified (t)",
+        "clothstrata: store written (t)",
+        "clothstrata: store re-verified from the file (t)",
+    ]
     lines = out.splitlines()
     assert lines[0].startswith(f"built sqlite:///{path} in ")
     assert " 4        14 / 14        24 / 24  3,4 / 3,4                                   match" in lines
