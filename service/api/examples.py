@@ -38,6 +38,12 @@ CLASSIFY = {
         "Corners counter-clockwise seen from above (looking down y): `++++`. Without `up` the answer "
         "would carry a warning; without `row_format` rows of 4 are refused.",
     ),
+    "occluded": _ex(
+        "An occluded corner (null)",
+        {"points": [[0, 0], [4, 0], None, [0, 3]]},
+        "`consistent` lists the 7 stored strata agreeing with the known points' signs, `possible` counts "
+        "strata and states per kind, `states` keeps the kinds on which they all agree.",
+    ),
     "batch": _ex(
         "A batch of two configurations",
         {"configurations": [[[0, 0], [1, 0], [0, 1]], [[0, 0], [0, 1], [1, 0]]]},

@@ -61,9 +61,26 @@ def _shape_groups(configurations: Sequence):
             yield np.asarray(rows), arr
 
 
+def _occluded(points) -> list[int]:
+    """0-based indices of unknown points: ``None`` rows (lists) or all-NaN rows (float arrays)."""
+    if isinstance(points, np.ndarray):
+        if points.ndim == 2 and points.dtype.kind == "f":
+            return np.nonzero(np.isnan(points).all(axis=1))[0].tolist()
+        return []
+    try:
+        return [i for i, p in enumerate(points) if p is None]
+    except TypeError:
+        return []
+
+
 class ClassifyOps(ServiceBase):
-    def _points(self, points, normal=None, up=None, row_format=None) -> tuple[np.ndarray, list[str]]:
-        """(table coordinates (n, 2), warnings) of one configuration, checked."""
+    def _points(
+        self, points, normal=None, up=None, row_format=None, labels=None, min_points: int = 3
+    ) -> tuple[np.ndarray, list[str]]:
+        """(table coordinates (n, 2), warnings) of one configuration, checked.
+
+        ``labels`` (1-based) name the rows in errors when they are a subset (the known points).
+        """
         p = rows_to_points(points, row_format)
         if p.ndim != 2:
             raise InvalidInput(f"points must be a list of [x, y] or [x, y, z]; got shape {list(p.shape)}")
@@ -71,13 +88,17 @@ class ClassifyOps(ServiceBase):
             raise PayloadTooLarge(
                 f"a configuration has at most {self.limits.max_points} points; got {p.shape[0]}"
             )
-        if p.shape[0] < 3:
+        if p.shape[0] < min_points:
             raise InvalidInput(f"a configuration needs at least 3 points; got {p.shape[0]}")
         q = to_plane(p, up, normal)
         warnings = plane_warnings(p, up, normal)
-        pairs = coincident_pairs(q)
+        if q.shape[0] >= 3:
+            pairs = coincident_pairs(q)
+        else:  # the known points of an occluded configuration
+            pairs = [(0, 1)] if q.shape[0] == 2 and (q[0] == q[1]).all() else []
         if pairs:
-            named = [(a + 1, b + 1) for a, b in pairs]
+            lab = labels if labels is not None else list(range(1, p.shape[0] + 1))
+            named = [(lab[a], lab[b]) for a, b in pairs]
             raise CoincidentPoints(
                 "coincident points: "
                 + ", ".join(f"p{a} = p{b}" for a, b in named)
@@ -99,6 +120,9 @@ class ClassifyOps(ServiceBase):
         """
         if not (isinstance(tolerance, (int, float)) and np.isfinite(tolerance) and tolerance >= 0):
             raise InvalidInput("tolerance must be a finite number >= 0")
+        occluded = _occluded(points)
+        if occluded:
+            return self._classify_occluded(points, occluded, tolerance, normal, up, row_format)
         q, warnings = self._points(points, normal, up, row_format)
         n = q.shape[0]
         s = orientation_signs(q)
@@ -117,6 +141,7 @@ class ClassifyOps(ServiceBase):
             "valid": None,
             "note": None,
             "warnings": warnings,
+            "occluded": [],
         }
         if n not in self.atlases or degenerate.any():
             out["valid"] = find_violation(s) is None if n <= 12 else None
@@ -148,6 +173,69 @@ class ClassifyOps(ServiceBase):
             + (f" (the first {self.limits.max_consistent} listed)" if found.size > self.limits.max_consistent else "")
             + "; states listed are those all of them share"
         )
+        return out
+
+    def _classify_occluded(self, points, occluded: list[int], tolerance, normal, up, row_format) -> dict:
+        """:meth:`classify` with unknown points: every stored stratum agreeing with the known ones."""
+        n = len(points)
+        if n > self.limits.max_points:
+            raise PayloadTooLarge(f"a configuration has at most {self.limits.max_points} points; got {n}")
+        if n < 3:
+            raise InvalidInput(f"a configuration needs at least 3 points; got {n}")
+        hidden = set(occluded)
+        known = [i for i in range(n) if i not in hidden]
+        rows = [points[i] for i in known]
+        q = np.zeros((n, 2))
+        warnings: list[str] = []
+        if known:
+            qk, warnings = self._points(rows, normal, up, row_format, labels=[i + 1 for i in known], min_points=1)
+            q[known] = qk
+        tri = triples(n)
+        unknown = np.array([bool(hidden.intersection(t)) for t in tri])
+        s = np.where(unknown, 0, orientation_signs(q)).astype(np.int8)
+        wall = ~unknown & (s == 0)
+        if tolerance > 0 and len(known) >= 3:
+            wall |= ~unknown & near_walls(q, tolerance)
+        chars = np.array(list(to_string(np.where(unknown, 1, s))))
+        chars[unknown] = "?"
+        names = ", ".join(f"p{i + 1}" for i in occluded)
+        out: dict[str, Any] = {
+            "n": n,
+            "signs": "".join(chars.tolist()),
+            "degenerate": [[a + 1 for a in tri[t]] for t in np.nonzero(wall)[0].tolist()],
+            "stored": n in self.atlases,
+            "stratum": None,
+            "consistent": [],
+            "consistent_count": 0,
+            "states": {},
+            "possible": {},
+            "valid": None,
+            "note": None,
+            "warnings": warnings,
+            "occluded": [i + 1 for i in occluded],
+        }
+        if n not in self.atlases:
+            out["note"] = f"{names} occluded, and no stored stratum exists for n={n}: the store holds {self._held()}"
+            return out
+        atlas = self.atlases[n]
+        found = atlas.consistent(s, unknown | wall)
+        self._summarise(out, atlas, found)
+        out["valid"] = bool(found.size)
+        if found.size == atlas.n_strata:
+            out["note"] = (
+                f"nothing can be said: {names} occluded, and all {found.size} stored strata of n={n} agree with "
+                f"the {len(known)} known point(s)"
+            )
+        else:
+            out["note"] = (
+                f"{names} occluded: {found.size} of {atlas.n_strata} stored strata agree with the signs of the "
+                f"{len(known)} known points"
+                + (f" (the first {self.limits.max_consistent} listed)" if found.size > self.limits.max_consistent else "")
+                + (f"; {len(out['degenerate'])} known triple(s) on a wall or near one, resolved either way" if wall.any() else "")
+                + "; states listed are those all of them share"
+            )
+        if out["states"] and found.size == atlas.n_strata:
+            out["note"] += "; states listed are those all of them share"
         return out
 
     def _summarise(self, out: dict, atlas, found: np.ndarray) -> None:
@@ -198,6 +286,7 @@ class ClassifyOps(ServiceBase):
                 "valid": True,
                 "note": None,
                 "warnings": [],
+                "occluded": [],
             }
             if len(cache) < _ANSWER_CACHE_MAX:
                 cache[key] = hit
@@ -216,6 +305,7 @@ class ClassifyOps(ServiceBase):
             "states": states,
             "possible": dict(a["possible"]),
             "warnings": [],
+            "occluded": [],
         }
 
     def classify_keys(

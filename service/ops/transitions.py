@@ -24,6 +24,9 @@ class TransitionOps(ServiceBase):
                 spec["points"], 0.0, spec.get("normal"), up=spec.get("up"), row_format=spec.get("row_format")
             )
             if c["stratum"] is None:
+                if c["occluded"]:
+                    hidden = ", ".join(f"p{i}" for i in c["occluded"])
+                    raise InvalidInput(f"the {role} configuration has occluded points ({hidden}): a transition needs every point")
                 if c["degenerate"]:
                     walls = ", ".join("".join(map(str, t)) for t in c["degenerate"])
                     raise InvalidInput(f"the {role} configuration lies on a wall (collinear: {walls})")

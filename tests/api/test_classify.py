@@ -31,6 +31,7 @@ def test_square_is_sigma_star(client):
         "valid": True,
         "note": None,
         "warnings": [],
+        "occluded": [],
     }
 
 
@@ -64,6 +65,7 @@ def test_exact_zero_lists_both_resolutions(client):
         "valid": True,
         "note": "1 triple(s) lie on a wall; 2 stored strata resolve them; states listed are those all of them share",
         "warnings": [],
+        "occluded": [],
     }
 
 

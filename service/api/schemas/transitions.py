@@ -13,7 +13,7 @@ class SourceSpec(InPlane):
     """A stratum by its signs, or a configuration (which must not lie on a wall)."""
 
     signs: Signs | None = None
-    points: list[Row] | None = None
+    points: list[Row | None] | None = None
 
     @model_validator(mode="after")
     def _one(self):
@@ -28,7 +28,7 @@ class TargetSpec(InPlane):
     """A stratum (`signs`), a configuration (`points`), or a state (`state` label and `kind`)."""
 
     signs: Signs | None = None
-    points: list[Row] | None = None
+    points: list[Row | None] | None = None
     state: Signs | None = Field(default=None, description="a state label: the nearest member is the target")
     kind: str | None = Field(default=None, max_length=64, description="the state's kind (default: `over`, else `sn`)")
 
