@@ -19,7 +19,9 @@ from ..core.mesh import (
     vertex_signs,
     zone_table,
 )
+from ..core.mesh_topology import auto_corners
 from ..core.orientation import coincident_pairs
+from ..io.meshes import MeshData, read_mesh
 from .base import PayloadTooLarge, ServiceBase
 
 __all__ = ["MeshOps", "MESH_MS"]
@@ -42,14 +44,49 @@ class MeshOps(ServiceBase):
             raise InvalidInput(f"a mesh needs the 4 corners and at least one more vertex; got {v.shape[0]}")
         return project(v, normal)
 
-    def _mesh(self, vertices, corners, kind: str, m: int, normal, tolerance) -> tuple[MeshDistribution, dict]:
+    @staticmethod
+    def _mesh_data(vertices, faces=None) -> MeshData:
+        """Arrays as they are; a path, bytes, a trimesh.Trimesh, a mapping or MeshData read."""
+        if isinstance(vertices, np.ndarray) or (isinstance(vertices, (list, tuple)) and not isinstance(vertices, str)):
+            return MeshData(vertices if isinstance(vertices, np.ndarray) else np.asarray(vertices, dtype=np.float64),
+                            None if faces is None else np.asarray(faces))
+        md = read_mesh(vertices)
+        if faces is not None:
+            md.faces = np.asarray(faces)
+        return md
+
+    def _corners(self, md: MeshData, corners, n_vertices: int) -> tuple[np.ndarray, list[str]]:
+        if corners is None:
+            if md.corners is None:
+                raise InvalidInput('give the 4 corner indices or corners="auto" (this mesh names no corners)')
+            corners = md.corners
+        if isinstance(corners, str):
+            if corners != "auto":
+                raise InvalidInput(f'corners is 4 vertex indices or "auto"; got {corners!r}')
+            rest = md.rest_vertices if md.rest_vertices is not None and len(md.rest_vertices) == n_vertices else None
+            return auto_corners(md.vertices, md.faces, rest), []
+        c = check_corners(corners, n_vertices)
+        if md.faces is not None and int(c.min()) >= 1:
+            try:
+                found = auto_corners(md.vertices, md.faces)
+            except InvalidInput:
+                found = None
+            if found is not None and set((c - 1).tolist()) == set(found.tolist()) and set(c.tolist()) != set(found.tolist()):
+                raise InvalidInput(
+                    f"the corner indices {c.tolist()} look 1-based: the mesh's corners are {found.tolist()} "
+                    "(indices are 0-based)"
+                )
+        return c, []
+
+    def _mesh(self, vertices, corners, kind: str, m: int, normal, tolerance, faces=None) -> tuple[MeshDistribution, dict]:
         if isinstance(m, bool) or m not in MESH_MS:
             raise InvalidInput(
                 f"m must be one of {', '.join(map(str, MESH_MS))} (the 4 corners and m - 4 vertices); got m={m!r}"
             )
         atlas = self._kind(MESH_M, kind)
-        points = self._mesh_points(vertices, normal)
-        c = check_corners(corners, points.shape[0])
+        md = self._mesh_data(vertices, faces)
+        points = self._mesh_points(md.vertices, normal)
+        c, warnings = self._corners(md, corners, points.shape[0])
         pairs = coincident_pairs(points[c])
         if pairs:
             named = [(int(c[a]), int(c[b])) for a, b in pairs]
@@ -60,13 +97,12 @@ class MeshOps(ServiceBase):
         vs = vertex_signs(points, c, atol)
         labels, table = zone_table(atlas.strat, kind)
         d = bin_zones(vs, points.shape[0], labels, table)
-        warnings = []
         if vs.corner_near:
             warnings.append(
                 "three of the 4 corners lie on a line (or within the tolerance of one), so every vertex is on a wall"
                 + ("; the corner indices look 1-based (indices are 0-based)" if int(c.min()) >= 1 else "")
             )
-        extra = {"tolerance": float(tolerance), "tolerance_absolute": atol, "warnings": warnings}
+        extra = {"corners": c.tolist(), "tolerance": float(tolerance), "tolerance_absolute": atol, "warnings": warnings}
         return d, extra
 
     def mesh_distribution(
@@ -77,13 +113,18 @@ class MeshOps(ServiceBase):
         m: int = MESH_M,
         normal=None,
         tolerance: float = DEFAULT_TOLERANCE,
+        faces=None,
     ) -> dict:
         """Zones and the state histogram of a mesh's vertices (corners p1..p4, vertex p5).
 
-        ``tolerance`` is relative to the bounding-box diagonal of the projected vertices (see
-        :mod:`service.core.mesh`); a vertex within it of a wall is listed in ``on_wall``.
+        ``vertices`` is an (N, 2|3) array, or a mesh to read: a path (OBJ, PLY, STL, OFF, GLB,
+        NPZ, NPY), a ``trimesh.Trimesh``, a mapping of arrays (see :mod:`service.io.meshes`).
+        ``corners`` is 4 indices, ``"auto"`` (from the faces: :mod:`service.core.mesh_topology`)
+        or None to take those the file names. ``tolerance`` is relative to the bounding-box
+        diagonal of the projected vertices (see :mod:`service.core.mesh`); a vertex within it
+        of a wall is listed in ``on_wall``.
         """
-        d, extra = self._mesh(vertices, corners, kind, m, normal, tolerance)
+        d, extra = self._mesh(vertices, corners, kind, m, normal, tolerance, faces)
         names = [self._signs(c, MESH_M) for c in d.labels.tolist()]
         lookup = np.array(names + [None], dtype=object)
         return {
@@ -113,13 +154,14 @@ class MeshOps(ServiceBase):
             raise InvalidInput("give at least one mesh")
         if len(meshes) > self.limits.max_meshes:
             raise PayloadTooLarge(f"at most {self.limits.max_meshes} meshes per request; got {len(meshes)}")
-        total = sum(len(mesh["vertices"]) for mesh in meshes)
+        datas = [self._mesh_data(mesh["vertices"], mesh.get("faces")) for mesh in meshes]
+        total = sum(len(md.vertices) for md in datas)
         if total > self.limits.max_vertices:
             raise PayloadTooLarge(f"at most {self.limits.max_vertices} vertices in all; got {total}")
         dists, warnings = [], []
-        for i, mesh in enumerate(meshes):
+        for i, (mesh, md) in enumerate(zip(meshes, datas)):
             try:
-                d, extra = self._mesh(mesh["vertices"], mesh["corners"], kind, m, normal, tolerance)
+                d, extra = self._mesh(md, mesh.get("corners"), kind, m, normal, tolerance)
             except ClothstrataError as exc:
                 exc.args = (f"meshes[{i}]: {exc.args[0]}",) + exc.args[1:]
                 raise

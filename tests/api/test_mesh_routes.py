@@ -20,6 +20,7 @@ def test_flat_grid_exact_body(client):
         "kind": "sn",
         "m": 5,
         "n_vertices": 12,
+        "corners": [0, 3, 11, 8],
         "binned": 2,
         "labels": SN5,
         "counts": [0, 2, 0],

@@ -194,6 +194,7 @@ def _distribution(svc, body: bytes, media_type: str, headers, request: Request):
         vertices = vertex_array(req.vertices, req.dim)
         corners = req.corners
         params = req.model_dump(include=set(MeshParams.model_fields))
+        params["faces"] = None if req.faces is None else np.asarray(req.faces, dtype=np.int64).reshape(-1, 3)
     data = svc.mesh_distribution(vertices, corners, **params)
     return reply(MeshDistribution, data)
 
@@ -229,7 +230,8 @@ async def distribution(request: Request, svc: ServiceDep):
 def _distance(svc, body: bytes):
     req = parse_json(MeshDistanceRequest, body)
     meshes = [
-        {"vertices": vertex_array(m.vertices, m.dim, ("meshes", i, "vertices")), "corners": m.corners}
+        {"vertices": vertex_array(m.vertices, m.dim, ("meshes", i, "vertices")), "corners": m.corners,
+         "faces": None if m.faces is None else np.asarray(m.faces, dtype=np.int64).reshape(-1, 3)}
         for i, m in enumerate(req.meshes)
     ]
     params = req.model_dump(include=set(MeshParams.model_fields))
@@ -251,3 +253,87 @@ def _distance(svc, body: bytes):
 async def distance(request: Request, svc: ServiceDep):
     body = await request.body()
     return await run_in_threadpool(_distance, svc, body)
+
+
+_FILE_FIELDS = {
+    "corners": {"type": "string", "description": 'c1,c2,c3,c4 (0-based) or "auto"; default: the corners an .npz names'},
+    "kind": {"type": "string", "default": "sn"},
+    "m": {"type": "integer", "default": 5},
+    "tolerance": {"type": "number", "default": 1e-5},
+    "normal": {"type": "string", "description": "a,b,c"},
+}
+_FILE_BODY = {
+    "requestBody": {
+        "required": True,
+        "content": {
+            "multipart/form-data": {
+                "schema": {
+                    "type": "object",
+                    "required": ["file"],
+                    "properties": {"file": {"type": "string", "format": "binary", "description": "OBJ, PLY, STL, OFF, GLB, NPZ or NPY (by suffix)"},
+                                   **_FILE_FIELDS},
+                }
+            },
+            **{mt: {"schema": {"type": "string", "format": "binary"}} for mt in ("model/obj", "model/ply", "model/stl", "model/gltf-binary", "application/x-npz")},
+            "application/octet-stream": {
+                "schema": {"type": "string", "format": "binary"},
+                "description": "any supported file with ?format=obj|ply|stl|off|glb|npz|npy",
+            },
+        },
+    }
+}
+
+
+def _file_distribution(svc, data: bytes, fmt: str, name: str, fields: dict):
+    from ...io import read_mesh
+
+    mesh = read_mesh(data, format=fmt, name=name)
+    corners = fields.pop("corners", None)
+    if isinstance(corners, str):
+        text = corners.strip()
+        corners = parse_corners(text.strip("[]")) if text != "auto" else "auto"
+    return reply(MeshDistribution, svc.mesh_distribution(mesh, corners, **fields))
+
+
+@router.post(
+    "/distribution/file",
+    response_model=MeshDistribution,
+    summary="Distribution of a mesh file's vertices over states",
+    description=(
+        "As /v1/mesh/distribution, for a mesh file: multipart `file` (OBJ, PLY, STL, OFF, GLB, NPZ "
+        "or NPY, told by its suffix) with the other fields as form fields, or the file as the raw "
+        "body with its media type (`model/obj`, `model/ply`, `model/stl`, `model/gltf-binary`, "
+        "`application/x-npz`, ...) or `?format=obj`, the other fields as query parameters. "
+        '`corners` is `c1,c2,c3,c4`, `auto` (from the faces) or absent to take the corners an '
+        "`.npz` names. Vertex indices are the file's own (nothing merged), except STL, whose "
+        "triangle soup is merged by position."
+    ),
+    responses=responses(400, 413, 422, 503),
+    openapi_extra=_FILE_BODY,
+)
+async def distribution_file(request: Request, svc: ServiceDep):
+    from ...io import format_of
+
+    media_type = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    if media_type == "multipart/form-data":
+        form = await request.form()
+        upload = form.get("file")
+        if upload is None or isinstance(upload, str):
+            raise _invalid(("file",), "a multipart body needs a part named `file` holding the mesh file", "missing")
+        data = await upload.read()
+        name = upload.filename or ""
+        fields = {k: v for k, v in form.multi_items() if k != "file"}
+        fmt = fields.pop("format", None) or format_of(name, upload.content_type if upload.content_type != "application/octet-stream" else None)
+        try:
+            params = MeshParams.model_validate({k: _coerce(k, v) for k, v in fields.items() if k != "corners"})
+        except ValidationError as exc:
+            raise RequestValidationError([{**e, "loc": ("body", *e["loc"])} for e in exc.errors(include_url=False, include_input=False)]) from None
+        values = params.model_dump()
+        if "corners" in fields:
+            values["corners"] = fields["corners"]
+    else:
+        data = await request.body()
+        fmt = request.query_params.get("format") or format_of(None, media_type)
+        name = f"<{fmt} body>"
+        values = query_params(request)
+    return await run_in_threadpool(_file_distribution, svc, data, fmt, name, values)

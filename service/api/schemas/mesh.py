@@ -33,8 +33,15 @@ MeshVertices = Annotated[
     Field(description="(N, 2) or (N, 3) vertex positions as rows, or flat (then `dim` gives the row length); 0-based indices"),
 ]
 MeshCorners = Annotated[
-    list[StrictInt],
-    Field(min_length=4, max_length=4, description="the 4 corner vertex indices (0-based), in order: p1..p4"),
+    Annotated[list[StrictInt], Field(min_length=4, max_length=4)] | Literal["auto"],
+    Field(
+        description='the 4 corner vertex indices (0-based), in order: p1..p4; or "auto": the corners of the '
+        "boundary loop of `faces`, in the loop's direction from the smallest index (see the README)"
+    ),
+]
+MeshFaces = Annotated[
+    list[Annotated[list[Annotated[int, Field(strict=True, ge=0)]], Field(min_length=3, max_length=3)]],
+    Field(description='(F, 3) triangles as vertex indices; needed by corners "auto"'),
 ]
 MeshTolerance = Annotated[
     float,
@@ -61,6 +68,7 @@ class MeshBody(Strict):
     vertices: MeshVertices
     dim: Literal[2, 3] | None = Field(default=None, description="row length of a flat `vertices` list")
     corners: MeshCorners
+    faces: MeshFaces | None = None
 
 
 class MeshRequest(MeshParams, MeshBody):
@@ -71,6 +79,7 @@ class MeshDistribution(BaseModel):
     kind: str
     m: int
     n_vertices: int
+    corners: list[int] = Field(description="the corner indices used, p1..p4 (those found when `auto`)")
     binned: int = Field(description="vertices given a zone")
     labels: list[str] = Field(description="every state of the kind, ascending")
     counts: list[int]
