@@ -35,7 +35,7 @@ def _operations(schema):
 def test_every_operation_is_documented(client):
     schema = client.get("/openapi.json").json()
     ops = list(_operations(schema))
-    assert len(ops) == 13  # the 11 of DESIGN.md and the 2 problem-type documents
+    assert len(ops) == 14  # the 11 of DESIGN.md, the mesh file upload and the 2 problem-type documents
     for path, method, op in ops:
         assert op.get("summary"), (path, method)
         assert op.get("description"), (path, method)
@@ -47,7 +47,11 @@ def test_every_operation_is_documented(client):
             if p.get("required"):
                 assert p.get("examples"), (path, p["name"])
         if "requestBody" in op:
-            assert op["requestBody"]["content"]["application/json"].get("examples"), path
+            content = op["requestBody"]["content"]
+            if "multipart/form-data" in content:  # a file upload: its form documents each field
+                assert content["multipart/form-data"]["schema"]["properties"]["file"]["format"] == "binary", path
+            else:
+                assert content["application/json"].get("examples"), path
     assert "HTTPValidationError" not in schema["components"]["schemas"]
 
 
@@ -55,6 +59,8 @@ def _cases(schema):
     """(method, url, query, json) for every combination of examples of every operation: in
     "Try it out" each parameter's example is picked independently."""
     for path, method, op in _operations(schema):
+        if "multipart/form-data" in op.get("requestBody", {}).get("content", {}):
+            continue  # file uploads: tests/api/test_mesh_files.py
         params = [p for p in op.get("parameters", []) if p.get("examples")]
         body_examples = op.get("requestBody", {}).get("content", {}).get("application/json", {}).get("examples")
         choices = [[(p, ex["value"]) for ex in p["examples"].values()] for p in params]
