@@ -39,9 +39,9 @@ def _n_points(value: str) -> int:
     try:
         n = int(value)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer from 3 to 6; got {value!r}") from None
-    if not 3 <= n <= 6:
-        raise argparse.ArgumentTypeError(f"must be from 3 to 6; got {n}")
+        raise argparse.ArgumentTypeError(f"must be an integer from 3 to 7; got {value!r}") from None
+    if not 3 <= n <= 7:
+        raise argparse.ArgumentTypeError(f"must be from 3 to 7; got {n}")
     return n
 
 
@@ -73,7 +73,7 @@ def build_parser() -> argparse.ArgumentParser:
         )
 
     b = sub.add_parser("build", help="compute, verify and write the store")
-    b.add_argument("--n-max", type=_n_points, default=6, metavar="N", help="largest n, 3..6 (default 6)")
+    b.add_argument("--n-max", type=_n_points, default=6, metavar="N", help="largest n, 3..7 (default 6; 7 takes minutes and is stored compactly)")
     b.add_argument(
         "--adjacency",
         choices=("exact", "paper"),
@@ -91,7 +91,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     e = sub.add_parser("export", help="write strata or adjacencies of one n as JSON lines")
     e.add_argument("what", choices=("strata", "adjacencies"))
-    e.add_argument("--n", type=_n_points, required=True, help="number of points, 3..6")
+    e.add_argument("--n", type=_n_points, required=True, help="number of points, 3..7")
     db(e)
 
     s = sub.add_parser("serve", help="serve the HTTP API (builds the store first if missing)")

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Stratification", "state_kinds", "KIND_DESCRIPTIONS"]
+__all__ = ["Stratification", "Transported", "blocks", "state_kinds", "KIND_DESCRIPTIONS"]
 
 #: kind name -> what it groups (m in a kind name is the size of the prefix p1..pm)
 KIND_DESCRIPTIONS = {
@@ -31,18 +31,77 @@ def state_kinds(n: int) -> list[str]:
     return kinds
 
 
+class Transported:
+    """Many witnesses held once per orbit: item i is ``base[ref[i]]`` relabelled by ``perm[i]``
+    (the configuration ``base[ref[i]][perm[i]]``), as the S_n action carries a representative's
+    witness to every member of its orbit (``service.core.states.orbit_labels``).
+
+    Indexing by an integer gives that (n, 2) array; by a slice or an index array, another
+    Transported (nothing is copied but the indices); ``np.asarray`` materialises everything.
+
+    >>> t = Transported(np.array([[[0, 0], [1, 0], [0, 1]]]), np.array([0, 0]), np.array([[0, 1, 2], [1, 0, 2]]))
+    >>> t[1].tolist(), np.asarray(t[::-1]).shape
+    ([[1, 0], [0, 0], [0, 1]], (2, 3, 2))
+    """
+
+    def __init__(self, base: np.ndarray, ref: np.ndarray, perm: np.ndarray):
+        self.base = np.asarray(base, dtype=np.int64)
+        self.ref = np.asarray(ref)
+        self.perm = np.asarray(perm)
+        if self.ref.shape[0] != self.perm.shape[0]:
+            raise ValueError("ref and perm need one row per item")
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return (int(self.ref.shape[0]),) + tuple(self.base.shape[1:])
+
+    @property
+    def dtype(self):
+        return self.base.dtype
+
+    @property
+    def ndim(self) -> int:
+        return 3
+
+    def __len__(self) -> int:
+        return int(self.ref.shape[0])
+
+    def __getitem__(self, key):
+        if isinstance(key, (int, np.integer)):
+            return self.base[int(self.ref[key])][self.perm[key].astype(np.intp)]
+        return Transported(self.base, self.ref[key], self.perm[key])
+
+    def materialise(self, lo: int = 0, hi: int | None = None) -> np.ndarray:
+        """Items lo..hi as one (k, n, 2) int64 array."""
+        ref, perm = self.ref[lo:hi], self.perm[lo:hi].astype(np.intp)
+        return np.take_along_axis(self.base[ref], perm[:, :, None], axis=1)
+
+    def __array__(self, dtype=None, copy=None):
+        out = self.materialise()
+        return out if dtype is None else out.astype(dtype)
+
+
+def blocks(x, size: int = 100_000):
+    """(lo, hi, x[lo:hi] as an ndarray) over an array or a :class:`Transported`."""
+    for lo in range(0, len(x), size):
+        hi = min(lo + size, len(x))
+        yield lo, hi, (x.materialise(lo, hi) if isinstance(x, Transported) else np.asarray(x[lo:hi]))
+
+
 @dataclass
 class Stratification:
     """Every stratum, adjacency and state of Conf_n(R^2) with their witnesses.
 
     - ``codes`` (S,) int64, ascending: the strata (see ``service.core.signs`` for the code).
-    - ``witnesses`` (S, n, 2) int64: an integer configuration realising each stratum exactly.
+    - ``witnesses`` (S, n, 2) int64: an integer configuration realising each stratum exactly
+      (an array, or for large n a :class:`Transported`: one witness per S_n orbit).
     - ``edge_a``, ``edge_b`` (E,) int64: indices into ``codes`` of adjacent strata, a < b.
     - ``edge_triple`` (E,) int64: position in the sign vector of the wall crossed.
     - ``edge_middle`` (E,) int64: the 0-based point of that triple lying between the other two
       on the wall (the alignment i-j-k of appendix A has j = middle).
     - ``edge_witness`` (E, n, 2) int64: a configuration with exactly that triple collinear and
-      every other sign as in both strata.
+      every other sign as in both strata (an array or a :class:`Transported`, one per orbit
+      of walls).
     - ``states``: kind -> (S,) int64 label code of each stratum's state (the lowest member).
     - ``mode``: "exact" (the adjacencies are exactly the walls some configuration realises) or
       "paper" (the adjacencies Algorithm 1 accepts); either way every stored edge carries its

@@ -21,16 +21,22 @@ import numpy as np
 from .chirotope import valid_mask
 from .enumerate import enumerate_strata, flip_candidates
 from .errors import InvalidInput, WitnessError
-from .model import Stratification
+from .cells import grow_pool
+from .model import Stratification, Transported
 from .paper import paper_cspace, paper_reachable
 from .signs import decode_many, to_string, triples
 from .states import compute_states, orbit_labels, sn_generators
-from .symmetry import action_table
-from .witness import check_strata, check_walls, find_wall, middle_point, sample_representatives
+from .witness import WitnessPool, check_strata, check_walls, find_wall, middle_point, sample_representatives
 
-__all__ = ["build_stratification", "verify_stratification", "PAPER_TABLE1", "PAPER_TABLE2", "N_MAX"]
+__all__ = [
+    "build_stratification", "verify_stratification", "PAPER_TABLE1", "PAPER_TABLE2", "N_MAX", "PAPER_N_MAX", "COMPACT_N",
+]
 
-N_MAX = 6
+N_MAX = 7
+#: the paper stops at n = 6 (no n = 7 row in its tables, no Algorithm run beyond)
+PAPER_N_MAX = 6
+#: from this n on, witnesses are held per orbit by default
+COMPACT_N = 7
 #: Table 1 of the paper: n -> (strata, adjacencies, degree set)
 PAPER_TABLE1 = {
     3: (2, 1, [1]),
@@ -44,12 +50,20 @@ PAPER_TABLE2 = {3: (1, 2), 4: (2, 5), 5: (3, 23), 6: (20, 150)}
 Progress = Callable[[str, int, int], None]
 
 
-def build_stratification(n: int, mode: str = "exact", progress: Progress | None = None, seed: int = 0) -> Stratification:
-    """Enumerate, certify and group every stratum of n points (3 <= n <= 6)."""
+def build_stratification(
+    n: int, mode: str = "exact", progress: Progress | None = None, seed: int = 0, compact: bool | None = None
+) -> Stratification:
+    """Enumerate, certify and group every stratum of n points (3 <= n <= 7; paper mode n <= 6).
+
+    ``compact`` (default: n >= ``COMPACT_N``) holds the witnesses once per S_n orbit (of
+    strata, and of walls) as :class:`~service.core.model.Transported`; otherwise they are
+    plain arrays. The store keeps a compact stratification compactly too."""
     if not 3 <= n <= N_MAX:
         raise InvalidInput(f"the store covers 3 <= n <= {N_MAX}; got n={n}")
     if mode not in ("exact", "paper"):
         raise InvalidInput(f"adjacency mode is 'exact' or 'paper'; got {mode!r}")
+    if mode == "paper" and n > PAPER_N_MAX:
+        raise InvalidInput(f"the paper's algorithms stop at n = {PAPER_N_MAX}; build n = {n} in exact mode")
     timings: dict[str, float] = {}
     tick = time.perf_counter()
 
@@ -63,9 +77,10 @@ def build_stratification(n: int, mode: str = "exact", progress: Progress | None 
     lap("enumerate")
     sn_lab, rep, perm = orbit_labels(codes, n, sn_generators(n))
     lap("orbits")
-    pool = sample_representatives(codes, n, rep, perm, seed=seed, progress=progress)
-    witnesses = np.stack([pool.pool[int(r)][0] for r in rep])  # representative's witness ...
-    witnesses = np.take_along_axis(witnesses, perm[:, :, None], axis=1)  # ... relabelled
+    pool = _pool(codes, n, rep, perm, seed, progress)
+    reps = pool.reps
+    slot = np.searchsorted(reps, rep)  # orbit number of each stratum
+    witnesses = Transported(np.stack([pool.pool[int(r)][0] for r in reps]), slot, perm.astype(np.int8))
     lap("stratum witnesses")
 
     A, B, P = flip_candidates(codes, n)  # every pair of strata one sign apart
@@ -81,11 +96,15 @@ def build_stratification(n: int, mode: str = "exact", progress: Progress | None 
 
     walls, refuted = _rep_walls(codes, n, rep, perm, pool, progress)
     lap("wall witnesses")
+    T = triples(n)
+    wall_keys = np.asarray(sorted(r * len(T) + q for r, q in walls), dtype=np.int64)
+    wall_w = np.stack([walls[divmod(int(k), len(T))] for k in wall_keys]) if len(wall_keys) else np.zeros((0, n, 2), np.int64)
+    wall_mid = np.asarray([middle_point(w, T[int(k) % len(T)]) for w, k in zip(wall_w, wall_keys)], dtype=np.int64)
+    refuted_keys = np.asarray(sorted(r * len(T) + q for r, q in refuted), dtype=np.int64)
     # stratum A[e] is act(perm[A[e]], rep); its wall at P[e] is the rep's wall at src[P[e]]
-    src_pos = np.asarray([action_table(tuple(perm[a]))[0][p] for a, p in zip(A.tolist(), P.tolist())], dtype=np.int64)
-    R = rep[A]
-    have = np.asarray([(int(r), int(q)) in walls for r, q in zip(R.tolist(), src_pos.tolist())], dtype=bool)
-    gone = np.asarray([(int(r), int(q)) in refuted for r, q in zip(R.tolist(), src_pos.tolist())], dtype=bool)
+    key = rep[A] * len(T) + _source_positions(perm[A], P, n)
+    have, which = _lookup(wall_keys, key)
+    gone = _lookup(refuted_keys, key)[0]
     unsure = ~have & ~gone
     if unsure.any():
         e = int(np.nonzero(unsure)[0][0])
@@ -95,28 +114,62 @@ def build_stratification(n: int, mode: str = "exact", progress: Progress | None 
         )
     if mode == "paper" and gone.any():
         raise WitnessError(f"n={n}: the paper accepts {int(gone.sum())} walls that break a 4/5-point relation")
-    A, B, P, R, src_pos = A[have], B[have], P[have], R[have], src_pos[have]
-    E = len(A)
-    edge_witness = np.empty((E, n, 2), dtype=np.int64)
-    for e in range(E):
-        edge_witness[e] = walls[(int(R[e]), int(src_pos[e]))][perm[A[e]]]
-    T = triples(n)
-    middle = np.asarray([middle_point(edge_witness[e], T[int(P[e])]) for e in range(E)], dtype=np.int64)
+    A, B, P, which = A[have], B[have], P[have], which[have]
     order = np.lexsort((B, A))
-    A, B, P, middle, edge_witness = A[order], B[order], P[order], middle[order], edge_witness[order]
+    A, B, P, which = A[order], B[order], P[order], which[order]
+    edge_perm = perm[A]
+    # the wall witness of edge e is wall_w[which[e]][edge_perm[e]]: its middle is the point
+    # that edge_perm[e] sends to the representative wall's middle
+    middle = np.argsort(edge_perm, axis=1)[np.arange(len(A)), wall_mid[which]].astype(np.int64)
+    edge_witness = Transported(wall_w, which, edge_perm.astype(np.int8))
+    if not (n >= COMPACT_N if compact is None else compact):  # plain arrays, as they always were
+        witnesses, edge_witness = np.asarray(witnesses), np.asarray(edge_witness)
     lap("edges")
 
     states = compute_states(codes, n, (sn_lab, rep, perm))
     lap("states")
     s = Stratification(n, mode, codes, witnesses, A, B, P, middle, edge_witness, states, timings)
     s.extra["refuted_flips"] = int(gone.sum())
-    if mode == "exact":
+    s.extra["orbits"] = int(len(reps))
+    s.extra["wall_orbit_witnesses"] = int(len(wall_keys))
+    if mode == "exact" and n <= PAPER_N_MAX:
         s.extra["paper_missed"] = _paper_missed(s)
-        s.extra["paper_adjacencies"] = E - len(s.extra["paper_missed"])
+        s.extra["paper_adjacencies"] = len(A) - len(s.extra["paper_missed"])
         lap("paper comparison")
     verify_stratification(s)
     lap("verify")
     return s
+
+
+def _pool(codes, n, rep, perm, seed, progress) -> WitnessPool:
+    """Realisations of every orbit representative: sampled for n <= 6, grown from n - 1's
+    realisations (the new point in every cell of their line arrangement) beyond."""
+    if n <= PAPER_N_MAX:
+        return sample_representatives(codes, n, rep, perm, seed=seed, progress=progress)
+    prev = enumerate_strata(n - 1)
+    _, prep, pperm = orbit_labels(prev, n - 1, sn_generators(n - 1))
+    base = _pool(prev, n - 1, prep, pperm, seed, progress)
+    grown = grow_pool(codes, n, rep, perm, np.concatenate([base.pool[int(r)] for r in base.reps]))
+    if progress:
+        progress("grow strata", len(grown), len(grown))
+    return WitnessPool(n, np.asarray(sorted(grown), dtype=np.int64), grown)
+
+
+def _source_positions(perms: np.ndarray, pos: np.ndarray, n: int) -> np.ndarray:
+    """For each row: the position t' with act(perm, s)[pos] = +-s[t'] (vectorised action_table)."""
+    tri = np.asarray(triples(n), dtype=np.int64)
+    img = np.sort(np.take_along_axis(np.asarray(perms, dtype=np.int64), tri[pos], axis=1), axis=1)
+    lookup = np.zeros((n, n, n), dtype=np.int64)
+    lookup[tri[:, 0], tri[:, 1], tri[:, 2]] = np.arange(len(tri))
+    return lookup[img[:, 0], img[:, 1], img[:, 2]]
+
+
+def _lookup(keys: np.ndarray, query: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(found, index) of each query in the sorted ``keys``."""
+    if keys.size == 0:
+        return np.zeros(query.shape, dtype=bool), np.zeros(query.shape, dtype=np.int64)
+    j = np.minimum(np.searchsorted(keys, query), keys.size - 1)
+    return keys[j] == query, j
 
 
 def _member(rows: np.ndarray, table: np.ndarray) -> np.ndarray:
@@ -183,6 +236,7 @@ def verify_stratification(s: Stratification) -> None:
     if not (np.diff(s.codes) > 0).all():
         raise WitnessError(f"n={n}: stratum codes are not strictly ascending")
     check_strata(s.codes, s.witnesses, n)
-    if not valid_mask(decode_many(s.codes, n), n).all():
-        raise WitnessError(f"n={n}: a stratum breaks a 4- or 5-point relation")
+    for lo in range(0, s.n_strata, 100_000):
+        if not valid_mask(decode_many(s.codes[lo : lo + 100_000], n), n).all():
+            raise WitnessError(f"n={n}: a stratum breaks a 4- or 5-point relation")
     check_walls(s.codes, s.edge_a, s.edge_b, s.edge_triple, s.edge_middle, s.edge_witness, n)

@@ -21,6 +21,7 @@ from math import gcd
 import numpy as np
 
 from .errors import WitnessError
+from .model import blocks
 from .orientation import integer_signs
 from .signs import decode_many, encode_many, triples
 
@@ -142,23 +143,30 @@ def middle_point(witness: np.ndarray, triple: tuple[int, int, int]) -> int:
     return triple[order[1]]
 
 
-def check_strata(codes: np.ndarray, witnesses: np.ndarray, n: int) -> None:
-    """WitnessError unless every witness realises exactly its stratum (exact integers)."""
-    _check_range(witnesses, "stratum", n)
-    bad = np.nonzero(~(integer_signs(witnesses) == decode_many(codes, n)).all(axis=1))[0]
-    if len(bad):
-        raise WitnessError(
-            f"n={n}: the witness of stratum {int(codes[bad[0]])} does not realise it "
-            f"({len(bad)} stratum witnesses do not re-check)"
-        )
+def check_strata(codes: np.ndarray, witnesses, n: int) -> None:
+    """WitnessError unless every witness realises exactly its stratum (exact integers).
+
+    ``witnesses``: an (S, n, 2) array or a :class:`~service.core.model.Transported`, checked in
+    blocks so that memory stays bounded for n = 7."""
+    if len(witnesses) != len(codes):
+        raise WitnessError(f"n={n}: {len(witnesses)} stratum witnesses for {len(codes)} strata")
+    for lo, hi, w in blocks(witnesses):
+        _check_range(w, "stratum", n)
+        bad = np.nonzero(~(integer_signs(w) == decode_many(codes[lo:hi], n)).all(axis=1))[0]
+        if len(bad):
+            raise WitnessError(
+                f"n={n}: the witness of stratum {int(codes[lo + bad[0]])} does not realise it "
+                f"({len(bad)} stratum witnesses of a block do not re-check)"
+            )
 
 
-def check_walls(codes, a, b, pos, middle, walls: np.ndarray, n: int) -> None:
+def check_walls(codes, a, b, pos, middle, walls, n: int) -> None:
     """WitnessError unless every wall witness has exactly the crossed triple collinear, every
     other sign as in both strata, the strata differ only there (a < b), and the middle point
-    lies strictly between the other two. Vectorised, exact integers."""
-    _check_range(walls, "wall", n)
+    lies strictly between the other two. Vectorised, exact integers, in blocks."""
     a, b, pos, middle = (np.asarray(x, dtype=np.int64) for x in (a, b, pos, middle))
+    if len(walls) != len(a):
+        raise WitnessError(f"n={n}: {len(walls)} wall witnesses for {len(a)} adjacencies")
     if len(a) == 0:
         return
     if not (a < b).all():
@@ -166,25 +174,30 @@ def check_walls(codes, a, b, pos, middle, walls: np.ndarray, n: int) -> None:
     T = len(triples(n))
     if not np.array_equal(codes[a] ^ codes[b], np.int64(1) << (T - 1 - pos)):
         raise WitnessError(f"n={n}: an adjacency's strata do not differ in exactly its triple")
-    expect = decode_many(codes[a], n)
-    rows = np.arange(len(a))
-    expect[rows, pos] = 0
-    bad = np.nonzero(~(integer_signs(walls) == expect).all(axis=1))[0]
-    if len(bad):
-        x = int(bad[0])
-        raise WitnessError(
-            f"n={n}: the wall witness between strata {int(codes[a[x]])} and {int(codes[b[x]])} "
-            "does not check"
-        )
-    tri = np.asarray(triples(n), dtype=np.int64)[pos]
-    is_mid = tri == middle[:, None]
-    if not is_mid.any(axis=1).all():
-        raise WitnessError(f"n={n}: an adjacency's middle point is not in its triple")
-    others = np.sort(np.where(is_mid, -1, tri), axis=1)[:, 1:]
-    w = walls.astype(object)  # Python integers: no overflow in the dot product
-    pm, p0, p1 = w[rows, middle], w[rows, others[:, 0]], w[rows, others[:, 1]]
-    if not all(v < 0 for v in ((p0 - pm) * (p1 - pm)).sum(axis=1).tolist()):
-        raise WitnessError(f"n={n}: an adjacency's middle point is not between the other two")
+    tri_all = np.asarray(triples(n), dtype=np.int64)
+    for lo, hi, w in blocks(walls):
+        _check_range(w, "wall", n)
+        ab, pb, mb = a[lo:hi], pos[lo:hi], middle[lo:hi]
+        expect = decode_many(codes[ab], n)
+        rows = np.arange(hi - lo)
+        expect[rows, pb] = 0
+        bad = np.nonzero(~(integer_signs(w) == expect).all(axis=1))[0]
+        if len(bad):
+            x = int(bad[0])
+            raise WitnessError(
+                f"n={n}: the wall witness between strata {int(codes[ab[x]])} and "
+                f"{int(codes[b[lo + x]])} does not check"
+            )
+        tri = tri_all[pb]
+        is_mid = tri == mb[:, None]
+        if not is_mid.any(axis=1).all():
+            raise WitnessError(f"n={n}: an adjacency's middle point is not in its triple")
+        others = np.sort(np.where(is_mid, -1, tri), axis=1)[:, 1:]
+        # Python integers unless int64 cannot overflow in the dot product
+        w = w if (w.size == 0 or int(np.abs(w).max()) < 2**30) else w.astype(object)
+        pm, p0, p1 = w[rows, mb], w[rows, others[:, 0]], w[rows, others[:, 1]]
+        if not (((p0 - pm) * (p1 - pm)).sum(axis=1) < 0).all():
+            raise WitnessError(f"n={n}: an adjacency's middle point is not between the other two")
 
 
 def _check_range(w: np.ndarray, name: str, n: int) -> None:

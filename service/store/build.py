@@ -57,7 +57,9 @@ __all__ = [
     "write_store",
 ]
 
-N_MIN, N_MAX = 3, 6
+N_MIN, N_MAX = 3, 7
+#: the paper's adjacency test (mode "paper") stops at n = 6, as the paper does
+PAPER_N_MAX = 6
 MODES = ("exact", "paper")
 
 #: progress(stage, done, total), e.g. for a tqdm bar per stage; the stages of one n are
@@ -82,6 +84,8 @@ def _check_parameters(n_max, mode) -> None:
         raise StoreError(f"n_max must be from {N_MIN} to {N_MAX}; got {n_max}")
     if mode not in MODES:
         raise StoreError(f"mode must be one of {', '.join(MODES)}; got {mode!r}")
+    if mode == "paper" and int(n_max) > PAPER_N_MAX:
+        raise StoreError(f"the paper's adjacency test stops at n = {PAPER_N_MAX}; build n_max={n_max} in exact mode")
 
 
 # --------------------------------------------------------------------------- computing
@@ -277,10 +281,7 @@ def _write_info(conn: Connection, info: dict) -> None:
 
 
 def _total_rows(counts: dict) -> int:
-    return sum(
-        c["strata"] + c["adjacencies"] + sum(c["states"].values()) + c["state_members"] + c["state_adjacencies"]
-        for c in counts.values()
-    )
+    return sum(sum(c["rows"].values()) for c in counts.values())
 
 
 def write_store(

@@ -15,8 +15,10 @@ from itertools import islice, repeat
 
 import numpy as np
 
-from service.core.model import Stratification, state_kinds
-from service.core.signs import decode_many, minus_count, triples
+from service.core.model import Stratification, Transported, state_kinds
+from service.core.orientation import integer_signs
+from service.core.signs import decode_many, encode_many, minus_count, triples
+from service.core.witness import middle_point
 
 from . import models as m
 
@@ -32,7 +34,23 @@ __all__ = [
     "json_points",
     "json_points_many",
     "sign_strings",
+    "is_compact",
+    "compact_arrays",
+    "ARRAY_DTYPES",
 ]
+
+#: the arrays of a compact stratification, in canonical order, with their stored dtypes; then
+#: one ``state:<kind>`` array (int64 label codes) per state kind
+ARRAY_DTYPES = {
+    "codes": "<i8",
+    "witness_orbit": "<i4",
+    "witness_perm": "i1",
+    "edge_a": "<i4",
+    "edge_b": "<i4",
+    "edge_triple": "i1",
+    "edge_middle": "i1",
+    "edge_wall": "<i4",
+}
 
 _CHUNK = 10_000
 
@@ -59,6 +77,45 @@ def canonical(s: Stratification) -> Stratification:
         timings=s.timings,
         extra=s.extra,
     )
+
+
+def is_compact(s: Stratification) -> bool:
+    """Whether s is stored compactly: when its witnesses are held per orbit (by default from
+    n = 7 on, ``service.core.stratify.COMPACT_N``; see ``service.store.models``)."""
+    return isinstance(s.witnesses, Transported)
+
+
+def compact_arrays(s: Stratification) -> list[tuple[str, np.ndarray]]:
+    """(name, array in its stored dtype) of a compact stratification, in canonical order.
+
+    The witnesses must be :class:`Transported` and each edge's group element that of its
+    first stratum (how ``build_stratification`` makes them); StoreError-free: ValueError else.
+    """
+    w, ew = s.witnesses, s.edge_witness
+    if not isinstance(w, Transported) or not isinstance(ew, Transported):
+        raise ValueError(f"n={s.n}: a compact store needs witnesses held per orbit")
+    if not np.array_equal(np.asarray(ew.perm), np.asarray(w.perm)[s.edge_a]):
+        raise ValueError(f"n={s.n}: an edge's group element is not its first stratum's")
+    cols = {
+        "codes": s.codes,
+        "witness_orbit": w.ref,
+        "witness_perm": w.perm,
+        "edge_a": s.edge_a,
+        "edge_b": s.edge_b,
+        "edge_triple": s.edge_triple,
+        "edge_middle": s.edge_middle,
+        "edge_wall": ew.ref,
+    }
+    out = []
+    for name, dt in ARRAY_DTYPES.items():
+        a = np.asarray(cols[name])
+        b = np.ascontiguousarray(a.astype(dt))
+        if not np.array_equal(a, b):
+            raise ValueError(f"n={s.n}: {name} does not fit {dt}")
+        out.append((name, b))
+    for kind in kinds_of(s):
+        out.append((f"state:{kind}", np.ascontiguousarray(np.asarray(s.states[kind]).astype("<i8"))))
+    return out
 
 
 def json_points(w: np.ndarray) -> str:
@@ -121,6 +178,8 @@ def content_rows(strats: dict[int, Stratification]) -> Iterator[tuple[str, list[
 
     def strata_rows():
         for n, s in strats.items():
+            if is_compact(s):
+                continue
             yield from zip(
                 repeat(n),
                 s.codes.tolist(),
@@ -132,6 +191,8 @@ def content_rows(strats: dict[int, Stratification]) -> Iterator[tuple[str, list[
 
     def adjacency_rows():
         for n, s in strats.items():
+            if is_compact(s):
+                continue
             names = [f"{i + 1},{j + 1},{k + 1}" for i, j, k in triples(n)]
             yield from zip(
                 repeat(n),
@@ -159,6 +220,8 @@ def content_rows(strats: dict[int, Stratification]) -> Iterator[tuple[str, list[
     def member_rows():
         for (n, kind), (labels, sid) in ids.items():
             s = strats[n]
+            if is_compact(s):
+                continue
             member_id = sid[np.searchsorted(labels, np.asarray(s.states[kind], dtype=np.int64))]
             order = np.lexsort((s.codes, member_id))
             yield from zip(member_id[order].tolist(), repeat(n), s.codes[order].tolist())
@@ -174,7 +237,32 @@ def content_rows(strats: dict[int, Stratification]) -> Iterator[tuple[str, list[
             x, y, c = _pair_counts(np.minimum(ia, ib), np.maximum(ia, ib))
             yield from zip(x.tolist(), y.tolist(), c.tolist())
 
+    def orbit_rows():
+        for n, s in strats.items():
+            if is_compact(s):
+                base = s.witnesses.base
+                rep = encode_many(integer_signs(base))
+                yield from zip(repeat(n), range(len(base)), rep.tolist(), json_points_many(base))
+
+    def wall_rows():
+        for n, s in strats.items():
+            if is_compact(s):
+                base = s.edge_witness.base
+                zero = np.argmax(integer_signs(base) == 0, axis=1).tolist() if len(base) else []
+                T = triples(n)
+                mid = [middle_point(w, T[p]) + 1 for w, p in zip(base, zero)]
+                yield from zip(repeat(n), range(len(base)), zero, mid, json_points_many(base))
+
+    def array_rows():
+        for n, s in strats.items():
+            if is_compact(s):
+                for i, (name, a) in enumerate(compact_arrays(s)):
+                    yield n, i, name, a.dtype.str, ",".join(map(str, a.shape)), a.tobytes()
+
     gens = {
+        "orbit_witnesses": orbit_rows,
+        "wall_witnesses": wall_rows,
+        "arrays": array_rows,
         "strata": strata_rows,
         "adjacencies": adjacency_rows,
         "states": state_rows,
@@ -204,6 +292,8 @@ class ContentHasher:
             self._table = table
         fmt = self._formats[table]
         rows = iter(rows)
+        if table == "arrays":  # the data by its own sha256, not its bytes' str()
+            rows = (r[:-1] + (hashlib.sha256(bytes(r[-1])).hexdigest(),) for r in rows)
         while chunk := list(islice(rows, _CHUNK)):
             self._h.update(("\n".join(map(fmt.__mod__, chunk)) + "\n").encode())
 
@@ -221,7 +311,21 @@ def counts_of(strats: dict[int, Stratification]) -> dict[str, dict]:
             if s.n_edges:
                 pa, pb = lab[s.edge_a], lab[s.edge_b]
                 n_state_adj += _pair_counts(np.minimum(pa, pb), np.maximum(pa, pb))[2].shape[0]
+        n_states = sum(int(np.unique(s.states[k]).shape[0]) for k in kinds)
+        compact = is_compact(s)
+        rows = {
+            "strata": 0 if compact else s.n_strata,
+            "adjacencies": 0 if compact else s.n_edges,
+            "states": n_states,
+            "state_members": 0 if compact else s.n_strata * len(kinds),
+            "state_adjacencies": int(n_state_adj),
+            "orbit_witnesses": len(s.witnesses.base) if compact else 0,
+            "wall_witnesses": len(s.edge_witness.base) if compact else 0,
+            "arrays": len(ARRAY_DTYPES) + len(kinds) if compact else 0,
+        }
         out[str(n)] = {
+            "layout": "compact" if compact else "rows",
+            "rows": rows,
             "strata": s.n_strata,
             "adjacencies": s.n_edges,
             "degree_set": s.degree_set(),

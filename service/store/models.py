@@ -6,6 +6,13 @@ One row per stratum, per certified adjacency, per state and per state membership
 labels in ``triple`` and ``middle`` are 1-based, as on the wire. Witnesses are JSON text
 ``[[x, y], ...]`` of integers, one pair per point p1..pn.
 
+A stratification whose witnesses are held per orbit (n = 7 by default) is stored compactly instead of one row per
+stratum, adjacency and membership: one witness per S_n orbit of strata (``orbit_witnesses``)
+and of walls (``wall_witnesses``), and the per-stratum and per-edge columns as binary numpy
+arrays (``arrays``: codes, each stratum's orbit and group element, the edges, the state
+labels). A stratum's witness is its orbit's witness relabelled by its group element; an
+edge's, its wall orbit's witness relabelled by the group element of its first stratum.
+
 ``SCHEMA_VERSION`` is the Alembic head revision the models correspond to; a test checks that
 ``alembic upgrade head`` produces exactly these tables.
 """
@@ -17,6 +24,7 @@ from sqlalchemy import (
     ForeignKeyConstraint,
     Index,
     Integer,
+    LargeBinary,
     MetaData,
     SmallInteger,
     String,
@@ -36,12 +44,15 @@ __all__ = [
     "StateMember",
     "StateAdjacency",
     "BuildInfo",
+    "OrbitWitness",
+    "WallWitness",
+    "ArrayBlob",
     "CONTENT_TABLES",
     "REQUIRED_INFO_KEYS",
 ]
 
 #: the Alembic revision (migrations/versions) that creates exactly this schema
-SCHEMA_VERSION = "0001"
+SCHEMA_VERSION = "0002"
 
 NAMING_CONVENTION = {
     "ix": "ix_%(table_name)s_%(column_0_N_name)s",
@@ -148,6 +159,48 @@ class BuildInfo(Base):
     value: Mapped[str] = mapped_column(Text)
 
 
+class OrbitWitness(Base):
+    """The witness of one S_n orbit of strata, realising its representative (lowest code)."""
+
+    __tablename__ = "orbit_witnesses"
+
+    n: Mapped[int] = mapped_column(SmallInteger, primary_key=True)
+    #: 0-based orbit number, ascending with rep_code
+    orbit: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=False)
+    rep_code: Mapped[int] = mapped_column(BigInteger)
+    witness: Mapped[str] = mapped_column(Text)
+
+
+class WallWitness(Base):
+    """The wall witness of one orbit of adjacencies, in an orbit representative's labelling:
+    exactly the triple at ``triple_pos`` collinear, ``middle`` (1-based) between the other two."""
+
+    __tablename__ = "wall_witnesses"
+
+    n: Mapped[int] = mapped_column(SmallInteger, primary_key=True)
+    wall: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=False)
+    triple_pos: Mapped[int] = mapped_column(SmallInteger)
+    middle: Mapped[int] = mapped_column(SmallInteger)
+    witness: Mapped[str] = mapped_column(Text)
+
+
+class ArrayBlob(Base):
+    """One numpy array of a compact stratification: raw little-endian bytes, C order."""
+
+    __tablename__ = "arrays"
+
+    __table_args__ = (UniqueConstraint("n", "name"),)
+
+    n: Mapped[int] = mapped_column(SmallInteger, primary_key=True)
+    #: position in the canonical order (a number, so that no collation decides the order)
+    idx: Mapped[int] = mapped_column(SmallInteger, primary_key=True, autoincrement=False)
+    name: Mapped[str] = mapped_column(String(64))
+    dtype: Mapped[str] = mapped_column(String(16))
+    #: the shape as comma-separated integers
+    shape: Mapped[str] = mapped_column(String(64))
+    data: Mapped[bytes] = mapped_column(LargeBinary)
+
+
 #: tables covered by the content sha256, each with its canonical (primary key) order
 CONTENT_TABLES: list[tuple[str, tuple[str, ...], tuple[str, ...]]] = [
     ("strata", ("n", "code", "signs", "minus_count", "degree", "witness"), ("n", "code")),
@@ -159,6 +212,9 @@ CONTENT_TABLES: list[tuple[str, tuple[str, ...], tuple[str, ...]]] = [
     ("states", ("id", "n", "kind", "label", "label_signs", "size"), ("id",)),
     ("state_members", ("state_id", "n", "code"), ("state_id", "n", "code")),
     ("state_adjacencies", ("state_a", "state_b", "count"), ("state_a", "state_b")),
+    ("orbit_witnesses", ("n", "orbit", "rep_code", "witness"), ("n", "orbit")),
+    ("wall_witnesses", ("n", "wall", "triple_pos", "middle", "witness"), ("n", "wall")),
+    ("arrays", ("n", "idx", "name", "dtype", "shape", "data"), ("n", "idx")),
 ]
 
 #: every key of a complete build_info ("complete" is written last, in the same transaction)

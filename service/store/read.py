@@ -27,10 +27,11 @@ from sqlalchemy import create_engine, inspect, select, text
 from sqlalchemy.engine import Engine
 from sqlalchemy.exc import SQLAlchemyError
 
-from service.core.model import Stratification
+from service.core.model import Stratification, Transported
+from service.core.signs import triples
 
 from . import models as m
-from .content import ContentHasher
+from .content import ContentHasher, sign_strings
 from .errors import StoreUnavailable
 from .paths import display_url, resolve_url, sqlite_path
 
@@ -141,14 +142,16 @@ class StoreReader:
         where = display_url(self.url)
         if self.engine.dialect.name == "sqlite":
             self._quick_check(where)
-        expected = {
-            (int(n), t): c[t]
-            for n, c in info["counts"].items()
-            for t in ("strata", "adjacencies", "state_members")
-        }
+        expected = {}
         for n, c in info["counts"].items():
-            expected[(int(n), "states")] = sum(c["states"].values())
-            expected[(int(n), "state_adjacencies")] = c["state_adjacencies"]
+            rows = c.get("rows") or {  # stores written before the compact layout
+                "strata": c["strata"],
+                "adjacencies": c["adjacencies"],
+                "states": sum(c["states"].values()),
+                "state_members": c["state_members"],
+                "state_adjacencies": c["state_adjacencies"],
+            }
+            expected.update({(int(n), t): k for t, k in rows.items() if k})
         actual = {key: 0 for key in expected}
         queries = {
             "strata": "SELECT n, COUNT(*) FROM strata GROUP BY n",
@@ -157,13 +160,17 @@ class StoreReader:
             "state_members": "SELECT n, COUNT(*) FROM state_members GROUP BY n",
             "state_adjacencies": "SELECT s.n, COUNT(*) FROM state_adjacencies a "
             "JOIN states s ON s.id = a.state_a GROUP BY s.n",
+            "orbit_witnesses": "SELECT n, COUNT(*) FROM orbit_witnesses GROUP BY n",
+            "wall_witnesses": "SELECT n, COUNT(*) FROM wall_witnesses GROUP BY n",
+            "arrays": "SELECT n, COUNT(*) FROM arrays GROUP BY n",
         }
         hasher = ContentHasher()
         try:
             with self._connect() as conn:
                 for table, q in queries.items():
                     for n, c in conn.execute(text(q)):
-                        actual[(int(n), table)] = int(c)
+                        if int(c):
+                            actual[(int(n), table)] = int(c)
                 bad = sorted(k for k in set(actual) | set(expected) if actual.get(k) != expected.get(k))
                 if bad:
                     n, table = bad[0]
@@ -234,9 +241,22 @@ class StoreReader:
             raise KeyError(f"n={n!r} is not in this store (n = {self.n_values()})")
         return int(n)
 
-    def load(self, n: int) -> Stratification:
-        """The Stratification of n points, arrays exactly as built (edges by (a, b))."""
+    def is_compact(self, n: int) -> bool:
+        """Whether n is stored compactly (orbit witnesses and arrays, see ``service.store.models``)."""
         n = self._require(n)
+        return self._info["counts"][str(n)].get("layout") == "compact"
+
+    def load(self, n: int) -> Stratification:
+        """The Stratification of n points, arrays exactly as built (edges by (a, b)).
+
+        A compact n (n = 7) comes back with its witnesses held per orbit
+        (:class:`~service.core.model.Transported`), as it was built."""
+        n = self._require(n)
+        if self.is_compact(n):
+            cache = self.__dict__.setdefault("_compact", {})
+            if n not in cache:
+                cache[n] = self._load_compact(n)
+            return cache[n]
         info = self._info
         with self._connect() as conn:
             strata = conn.execute(
@@ -290,12 +310,96 @@ class StoreReader:
             extra=extra,
         )
 
+    def _load_compact(self, n: int) -> Stratification:
+        info = self._info
+        with self._connect() as conn:
+            arrays = {}
+            result = conn.exec_driver_sql(
+                "SELECT name, dtype, shape, data FROM arrays WHERE n = %d ORDER BY idx" % n
+            )
+            try:
+                for name, dt, shape, data in result.cursor.fetchall():
+                    dims = tuple(int(x) for x in shape.split(",")) if shape else ()
+                    arrays[name] = np.frombuffer(bytes(data), dtype=np.dtype(dt)).reshape(dims)
+            finally:
+                result.close()
+            orbits = conn.execute(
+                text("SELECT witness FROM orbit_witnesses WHERE n = :n ORDER BY orbit"), {"n": n}
+            ).all()
+            walls = conn.execute(
+                text("SELECT witness FROM wall_witnesses WHERE n = :n ORDER BY wall"), {"n": n}
+            ).all()
+        try:
+            codes = arrays["codes"].astype(np.int64)
+            perm = arrays["witness_perm"]
+            edge_a = arrays["edge_a"].astype(np.int64)
+            states = {k.split(":", 1)[1]: v.astype(np.int64) for k, v in arrays.items() if k.startswith("state:")}
+            strat = Stratification(
+                n=n,
+                mode=info["parameters"]["mode"],
+                codes=codes,
+                witnesses=Transported(_points([r[0] for r in orbits], n), arrays["witness_orbit"], perm),
+                edge_a=edge_a,
+                edge_b=arrays["edge_b"].astype(np.int64),
+                edge_triple=arrays["edge_triple"].astype(np.int64),
+                edge_middle=arrays["edge_middle"].astype(np.int64),
+                edge_witness=Transported(_points([r[0] for r in walls], n), arrays["edge_wall"], perm[edge_a]),
+                states=states,
+                timings=dict(info.get("timings", {}).get("core", {}).get(str(n), {})),
+                extra=dict(info.get("extra", {}).get(str(n), {})),
+            )
+        except (KeyError, ValueError, IndexError) as exc:
+            raise StoreUnavailable(f"the compact arrays of n={n} are incomplete ({exc})", "incomplete") from None
+        return strat
+
+    def _compact_stratum(self, n: int, code: int) -> dict | None:
+        s = self.load(n)
+        i = s.index_of(int(code))
+        if i < 0:
+            return None
+        states = {k: {r["label"]: r for r in self.states(n, k)} for k in s.states}
+        return {
+            "n": n,
+            "code": int(code),
+            "signs": sign_strings(s.codes[[i]], n)[0],
+            "minus_count": int(code).bit_count(),
+            "degree": int(np.count_nonzero(s.edge_a == i) + np.count_nonzero(s.edge_b == i)),
+            "witness": s.witnesses[i].tolist(),
+            "states": {
+                k: {x: states[k][int(s.states[k][i])][x] for x in ("id", "label", "label_signs", "size")}
+                for k in s.states
+            },
+        }
+
+    def _compact_neighbours(self, n: int, code: int) -> list[dict]:
+        s = self.load(n)
+        i = s.index_of(int(code))
+        if i < 0:
+            return []
+        T = triples(n)
+        edges = np.concatenate([np.flatnonzero(s.edge_a == i), np.flatnonzero(s.edge_b == i)])
+        other = np.where(s.edge_a[edges] == i, s.edge_b[edges], s.edge_a[edges])
+        out = []
+        for e, j in sorted(zip(edges.tolist(), other.tolist()), key=lambda x: int(s.codes[x[1]])):
+            pos = int(s.edge_triple[e])
+            out.append({
+                "code": int(s.codes[j]),
+                "signs": sign_strings(s.codes[[j]], n)[0],
+                "triple": tuple(x + 1 for x in T[pos]),
+                "triple_pos": pos,
+                "middle": int(s.edge_middle[e]) + 1,
+                "witness": s.edge_witness[e].tolist(),
+            })
+        return out
+
     # ------------------------------------------------------------------ lookups
 
     def stratum(self, n: int, code: int) -> dict | None:
         """One stratum: ``{"n", "code", "signs", "minus_count", "degree", "witness",
         "states": {kind: {"id", "label", "label_signs", "size"}}}``, or None."""
         n = self._require(n)
+        if self.is_compact(n):
+            return self._compact_stratum(n, code)
         with self._connect() as conn:
             row = conn.execute(
                 text(
@@ -331,6 +435,8 @@ class StoreReader:
         """Every stratum adjacent to ``code``, by code: ``{"code", "signs", "triple": (i, j, k)
         1-based, "triple_pos", "middle" (1-based), "witness": [[x, y], ...]}``."""
         n = self._require(n)
+        if self.is_compact(n):
+            return self._compact_neighbours(n, code)
         q = text(
             "SELECT a.code_b, s.signs, a.triple, a.triple_pos, a.middle, a.wall_witness "
             "FROM adjacencies a JOIN strata s ON s.n = a.n AND s.code = a.code_b "

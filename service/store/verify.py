@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from service.core.model import Stratification
+from service.core.model import Stratification, Transported
 
 from .errors import BuildError
 
@@ -29,7 +29,12 @@ def check_witnesses(s: Stratification) -> None:
 def first_difference(a: Stratification, b: Stratification) -> str | None:
     """None when the arrays and states agree, else the name of the first difference."""
     for f in ("codes", "witnesses", "edge_a", "edge_b", "edge_triple", "edge_middle", "edge_witness"):
-        x, y = np.asarray(getattr(a, f)), np.asarray(getattr(b, f))
+        x, y = getattr(a, f), getattr(b, f)
+        if isinstance(x, Transported) and isinstance(y, Transported):  # compare per orbit
+            if not all(np.array_equal(np.asarray(getattr(x, k)), np.asarray(getattr(y, k))) for k in ("base", "ref", "perm")):
+                return f
+            continue
+        x, y = np.asarray(x), np.asarray(y)
         if x.shape != y.shape or not np.array_equal(x, y):
             return f
     if set(a.states) != set(b.states):

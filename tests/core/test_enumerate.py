@@ -77,7 +77,7 @@ def _cycle_types(n: int):
 
 
 @pytest.mark.parametrize("n", [4, 5, 6, 7])
-def test_burnside_orbit_counts(strata, n):
+def test_burnside_orbit_counts(strata, n, n7_orbits):
     codes = strata[n]
     signs = decode_many(codes, n)
     fixed = fixed_mirror = 0
@@ -87,8 +87,8 @@ def test_burnside_orbit_counts(strata, n):
         fixed_mirror += size * int((img == -signs).all(axis=1).sum())
     assert fixed % factorial(n) == 0 and (fixed + fixed_mirror) % (2 * factorial(n)) == 0
     assert (fixed + fixed_mirror) // (2 * factorial(n)) == ORDER_TYPES[n]
-    labels = orbit_labels(codes, n, sn_generators(n))[0]
-    assert len(np.unique(labels)) == fixed // factorial(n)
+    rep = n7_orbits[1] if n == 7 else orbit_labels(codes, n, sn_generators(n))[1]
+    assert len(np.unique(rep)) == fixed // factorial(n)
 
 
 def test_flip_candidates_differ_in_one_sign(strata):

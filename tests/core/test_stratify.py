@@ -123,7 +123,7 @@ def test_s5_state_labels_are_the_papers():
     assert labels == ["++++++++++", "+++++++++-", "+++++++---"]  # C, A, B of Figure 12
 
 
-@pytest.mark.parametrize("n,mode", [(2, "exact"), (7, "exact"), (5, "fast")])
+@pytest.mark.parametrize("n,mode", [(2, "exact"), (8, "exact"), (7, "paper"), (5, "fast")])
 def test_bad_parameters(n, mode):
     with pytest.raises(InvalidInput):
         build_stratification(n, mode)

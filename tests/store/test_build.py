@@ -37,7 +37,7 @@ def test_n5_counts_and_tables(store_path_n5):
     info = _info(store_path_n5)
     assert set(info) == set(m.REQUIRED_INFO_KEYS) | {"code_commit"}
     assert info["complete"] is True
-    assert info["schema_version"] == "0001"
+    assert info["schema_version"] == "0002"
     assert info["parameters"] == {"n_max": 5, "n_values": [3, 4, 5], "mode": "exact"}
     assert {n: {k: c[k] for k in ("strata", "adjacencies", "degree_set")} for n, c in info["counts"].items()} == N5_COUNTS
     assert info["table1"] == N5_COUNTS
@@ -264,10 +264,11 @@ def test_the_core_verifier_runs_before_writing(monkeypatch, tmp_path):
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        ({"n_max": 7}, "n_max must be from 3 to 6; got 7"),
-        ({"n_max": 2}, "n_max must be from 3 to 6; got 2"),
-        ({"n_max": True}, "n_max must be an integer from 3 to 6; got True"),
+        ({"n_max": 8}, "n_max must be from 3 to 7; got 8"),
+        ({"n_max": 2}, "n_max must be from 3 to 7; got 2"),
+        ({"n_max": True}, "n_max must be an integer from 3 to 7; got True"),
         ({"mode": "fast"}, "mode must be one of exact, paper; got 'fast'"),
+        ({"n_max": 7, "mode": "paper"}, "the paper's adjacency test stops at n = 6; build n_max=7 in exact mode"),
     ],
 )
 def test_bad_parameters(kwargs, message, tmp_path):

@@ -25,7 +25,7 @@ def _upgraded(path):
 
 
 def test_head_is_the_models_schema_version():
-    assert head_revision() == m.SCHEMA_VERSION == "0001"
+    assert head_revision() == m.SCHEMA_VERSION == "0002"
 
 
 def test_upgrade_head_matches_models(tmp_path):
@@ -45,7 +45,7 @@ def test_upgrade_head_matches_models(tmp_path):
     engine.dispose()
     assert diff == []
     assert tables == set(m.metadata.tables) | {"alembic_version"}
-    assert version == "0001"
+    assert version == "0002"
     assert indexes == {
         "strata": [],
         "adjacencies": ["ix_adjacencies_n_code_b"],
@@ -53,6 +53,9 @@ def test_upgrade_head_matches_models(tmp_path):
         "state_members": ["ix_state_members_n_code"],
         "state_adjacencies": ["ix_state_adjacencies_state_b"],
         "build_info": [],
+        "orbit_witnesses": [],
+        "wall_witnesses": [],
+        "arrays": [],
     }
     assert pks == {
         "strata": ["n", "code"],
@@ -61,6 +64,9 @@ def test_upgrade_head_matches_models(tmp_path):
         "state_members": ["state_id", "n", "code"],
         "state_adjacencies": ["state_a", "state_b"],
         "build_info": ["key"],
+        "orbit_witnesses": ["n", "orbit"],
+        "wall_witnesses": ["n", "wall"],
+        "arrays": ["n", "idx"],
     }
     assert fks == [
         ("adjacencies", ("n", "code_a"), "strata", "fk_adjacencies_n_code_a_strata"),

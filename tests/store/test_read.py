@@ -90,7 +90,7 @@ def test_wrong_schema_version(store_path_n5, copy_store):
     with pytest.raises(StoreUnavailable) as e:
         open_store(path)
     assert e.value.kind == "schema"
-    assert "has schema version 0000; this code needs 0001 (rebuild the store)" in e.value.reason
+    assert "has schema version 0000; this code needs 0002 (rebuild the store)" in e.value.reason
 
 
 @pytest.mark.parametrize("key", ["complete", "content_sha256", "counts"])
