@@ -4,9 +4,10 @@ The float path evaluates ``(xi-xk)(yj-yk) - (yi-yk)(xj-xk)`` in IEEE double prec
 its sign only where Shewchuk's a-priori bound (Robust Adaptive Floating-Point Geometric
 Predicates, 1997: ``|det| > (3 + 16 eps) eps (|left| + |right|)``) proves it right; every other
 triple (near-degenerate, overflowing or underflowing) is recomputed exactly from the floats as
-given: vectorised with error-free transformations into a floating-point expansion, or with
-``fractions.Fraction`` for coordinates of extreme magnitude (beyond 2**+-200). Integer input with |coordinate| < 2**30 is
-computed exactly in int64 (no product overflows); larger integers go through Python integers.
+given by :func:`service.core.exact.exact_signs`: vectorised, with no rational arithmetic, after
+scaling each triple by an exact power of two (so subnormal points or points near 1e300 cost
+about what ordinary ones do). Integer input with |coordinate| < 2**30 is computed exactly in
+int64 (no product overflows); larger integers go through Python integers.
 
 >>> orientation_signs([[0, 0], [1, 0], [0, 1]]).tolist()
 [1]
@@ -20,12 +21,12 @@ computed exactly in int64 (no product overflows); larger integers go through Pyt
 
 from __future__ import annotations
 
-from fractions import Fraction
 from functools import lru_cache
 
 import numpy as np
 
 from .errors import InvalidInput
+from .exact import exact_signs
 from .signs import triples
 
 __all__ = [
@@ -42,6 +43,7 @@ CCW_ERRBOUND_A = (3.0 + 16.0 * _EPS) * _EPS
 # below this, products may have underflowed and the relative bound no longer holds
 _TINY = 2.0**-400
 _INT_SAFE = 2**30
+_BLOCK = 16384  # triples per block of the float filter: its temporaries stay in cache
 
 
 @lru_cache(maxsize=None)
@@ -92,67 +94,6 @@ def _det_signs_object(p: np.ndarray) -> np.ndarray:
     return np.vectorize(lambda v: (v > 0) - (v < 0), otypes=[np.int8])(det)
 
 
-def _two_sum(a, b):
-    s = a + b
-    bb = s - a
-    return s, (a - (s - bb)) + (b - bb)
-
-
-_SPLITTER = 134217729.0  # 2**27 + 1
-
-
-def _split(a):
-    c = _SPLITTER * a
-    hi = c - (c - a)
-    return hi, a - hi
-
-
-def _two_product(a, b):
-    p = a * b
-    ahi, alo = _split(a)
-    bhi, blo = _split(b)
-    return p, alo * blo - (((p - ahi * bhi) - alo * bhi) - ahi * blo)
-
-
-def _expansion_signs(ax, ay, bx, by, cx, cy) -> np.ndarray:
-    """Exact signs of (ax-cx)(by-cy) - (ay-cy)(bx-cx) for 1-D float arrays, vectorised.
-
-    Error-free transformations (Knuth's TwoSum, Dekker's TwoProduct) turn the determinant into
-    16 floats whose sum is exact; Shewchuk's grow-expansion makes them a nonoverlapping
-    expansion, whose sign is that of its largest nonzero component. Exact when no step
-    overflows or underflows, which holds for coordinates of magnitude in [2**-200, 2**200] or 0.
-    """
-    terms = []
-    d1, e1 = _two_sum(ax, -cx)
-    d2, e2 = _two_sum(by, -cy)
-    d3, e3 = _two_sum(ay, -cy)
-    d4, e4 = _two_sum(bx, -cx)
-    for (u, v), sign in (((d1, e1), (d2, e2)), 1.0), (((d3, e3), (d4, e4)), -1.0):
-        for x in u:
-            for y in v:
-                p, q = _two_product(x, y)
-                terms += [sign * p, sign * q]
-    expansion: list[np.ndarray] = []
-    for t in terms:
-        q = t
-        for i, e in enumerate(expansion):
-            q, expansion[i] = _two_sum(q, e)
-        expansion.append(q)
-    out = np.zeros(ax.shape, dtype=np.int8)
-    for e in expansion:  # increasing magnitude: the last nonzero component decides
-        out = np.where(e != 0, np.sign(e).astype(np.int8), out)
-    return out
-
-
-_EXP_LO, _EXP_HI = 2.0**-200, 2.0**200
-
-
-def _exact_sign(a, b, c) -> int:
-    ax, ay, bx, by, cx, cy = (Fraction(float(v)) for v in (*a, *b, *c))
-    det = (ax - cx) * (by - cy) - (ay - cy) * (bx - cx)
-    return (det > 0) - (det < 0)
-
-
 def orientation_signs(points) -> np.ndarray:
     """Exact sign of every triple's orientation determinant, in the paper's order.
 
@@ -165,26 +106,30 @@ def orientation_signs(points) -> np.ndarray:
     p = p.astype(np.float64, copy=False)
     if not np.isfinite(p).all():
         raise InvalidInput("coordinates must be finite numbers (no NaN or infinity)")
-    i, j, k = _index_arrays(p.shape[-2])
-    a, b, c = p[..., i, :], p[..., j, :], p[..., k, :]
+    n = p.shape[-2]
+    i, j, k = _index_arrays(n)
+    flat = p.reshape(-1, n, 2)
+    out = np.empty((flat.shape[0], i.size), dtype=np.int8)
+    step = max(1, _BLOCK // i.size)
+    for lo in range(0, flat.shape[0], step):
+        x, y = flat[lo : lo + step, :, 0], flat[lo : lo + step, :, 1]
+        out[lo : lo + step] = _signs_block(x[:, i], y[:, i], x[:, j], y[:, j], x[:, k], y[:, k])
+    return out.reshape(p.shape[:-2] + (i.size,))
+
+
+def _signs_block(ax, ay, bx, by, cx, cy) -> np.ndarray:
+    """Signs of one block of triples (2-D arrays): the float filter, then the exact path."""
     with np.errstate(over="ignore", invalid="ignore", under="ignore"):
-        left = (a[..., 0] - c[..., 0]) * (b[..., 1] - c[..., 1])
-        right = (a[..., 1] - c[..., 1]) * (b[..., 0] - c[..., 0])
+        left = (ax - cx) * (by - cy)
+        right = (ay - cy) * (bx - cx)
         det = left - right
         detsum = np.abs(left) + np.abs(right)
-        sure = (np.abs(det) > CCW_ERRBOUND_A * detsum) & (detsum > _TINY) & np.isfinite(detsum)
+        valid = (detsum > _TINY) & np.isfinite(detsum)
+        sure = (np.abs(det) > CCW_ERRBOUND_A * detsum) & valid
     out = np.sign(det, where=sure, out=np.zeros(det.shape)).astype(np.int8)
     if not sure.all():
         idx = np.nonzero(~sure)
-        six = np.stack([a[idx][:, 0], a[idx][:, 1], b[idx][:, 0], b[idx][:, 1], c[idx][:, 0], c[idx][:, 1]])
-        mag = np.abs(six)
-        safe = ((mag == 0) | ((mag >= _EXP_LO) & (mag <= _EXP_HI))).all(axis=0)
-        res = np.empty(six.shape[1], dtype=np.int8)
-        if safe.any():
-            res[safe] = _expansion_signs(*six[:, safe])
-        for r in np.nonzero(~safe)[0].tolist():  # extreme magnitudes: rational arithmetic
-            res[r] = _exact_sign(six[0:2, r], six[2:4, r], six[4:6, r])
-        out[idx] = res
+        out[idx] = exact_signs(ax[idx], ay[idx], bx[idx], by[idx], cx[idx], cy[idx], filtered=valid[idx])
     return out
 
 

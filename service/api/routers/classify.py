@@ -24,7 +24,7 @@ router = APIRouter(prefix="/v1", tags=["classify"])
     description=(
         "Computes the exact sign of every orientation determinant d_ijk (exact for the float "
         "values given: a float filter with a proven error bound, and where it cannot decide an "
-        "exact evaluation (error-free float expansions, or rationals at extreme magnitudes)). "
+        "exact evaluation (error-free float expansions, each triple scaled by an exact power of two)). "
         "3D points are seen from above: looking down the `up` axis (`z` by default; `y` for SoftGym / "
         "PyFleX), in a right-handed frame, so one cloth gives the same signs in any frame; an axis is an "
         "exact coordinate selection. Or give `normal`: the plane orthogonal to it, seen from the side it "

@@ -1,0 +1,255 @@
+"""Exact signs of orientation determinants of float triples, vectorised, for any finite doubles.
+
+The sign of ``(ax-cx)(by-cy) - (ay-cy)(bx-cx)`` for 1-D float64 arrays, exact for the values
+given; what :func:`service.core.orientation.orientation_signs` calls for the triples its float
+filter cannot decide. No rational arithmetic; every step is numpy over all triples at once.
+
+Two paths, chosen per triple:
+
+1. **Scaled adaptive path** (almost every triple). The six coordinates are scaled by a power of
+   two, ``2**k``, chosen per triple so that the largest magnitude lands in ``[2**478, 2**479)``:
+   exact in binary floating point as long as no value leaves the normal range, and the sign is
+   unchanged (the determinant scales by ``2**2k``). The triple takes this path when every nonzero
+   scaled coordinate has magnitude ``>= 2**-428`` ("the window"; this also proves the scaling
+   exact, as results that large are normal). In the window every difference, product and error
+   term below is exact: differences are multiples of ``2**-480`` and at most ``2**480``, so
+   products are normal and their error terms representable, and no sum overflows. Then Shewchuk's
+   adaptive ``orient2d`` (1997) in stages, each ending as soon as its error bound decides:
+   A) the float determinant of the scaled values (this decides most triples that were only
+   undecided because their products overflowed or underflowed: subnormal points, points near
+   1e300); B) the exact head expansion ``acx*bcy - acy*bcx`` (exact, hence final, when the four
+   subtraction tails are zero); C) the first-order tail correction; D) the full 16-term expansion.
+2. **Exponent-split path**, for triples whose coordinates span more than about 2**906 (points
+   near 1e300 together with points near 1e-300 in one triple). The determinant is expanded into
+   the six products of raw coordinates ``ax*by - ax*cy - cx*by - ay*bx + ay*cx + cy*bx``; each
+   product is exactly ``(p + q) * 2**E`` from an error-free product of the normalised mantissas
+   and an integer exponent. The 12 terms are sorted by exponent and cut into clusters wherever
+   two consecutive exponents differ by more than 64: a nonzero cluster sum is a multiple of
+   ``2**(low - 53)`` (``low`` its smallest exponent), larger than the sum of all terms below the
+   cut, so the first cluster with a nonzero exact sum decides the sign. A cluster spans at most
+   11 * 64 bits, so it is scaled into the double range and summed exactly.
+
+>>> import numpy as np
+>>> exact_signs(*np.array([[0.5], [0.5], [12.0], [12.0], [24.0], [24.0]])).tolist()
+[0]
+>>> exact_signs(*np.array([[1e300], [1e300], [2e300], [2e300], [1e-300], [3e-300]])).tolist()
+[1]
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["exact_signs", "two_sum", "two_product", "expansion_sign"]
+
+_EPS = 2.0**-53
+_CCW_A = (3.0 + 16.0 * _EPS) * _EPS
+_CCW_B = (2.0 + 12.0 * _EPS) * _EPS
+_CCW_C = (9.0 + 64.0 * _EPS) * _EPS * _EPS
+_RESULT = (3.0 + 8.0 * _EPS) * _EPS
+_SPLITTER = 134217729.0  # 2**27 + 1
+_TOP = 479  # scaled maximum magnitude in [2**(_TOP-1), 2**_TOP)
+_WINDOW_LO = 2.0**-428
+_GAP = 64  # exponent gap that separates clusters (> 53 + log2(12) needed)
+_CLUSTER_TOP = 900  # a cluster's largest term is scaled to about 2**_CLUSTER_TOP
+_ZERO_EXP = -(1 << 40)
+_BLOCK = 8192  # triples per block: the temporaries stay in cache
+
+
+def two_sum(a, b):
+    """(s, e) with s = fl(a + b) and s + e = a + b exactly (Knuth), elementwise; no overflow."""
+    s = a + b
+    bb = s - a
+    return s, (a - (s - bb)) + (b - bb)
+
+
+def _split(a):
+    c = _SPLITTER * a
+    hi = c - (c - a)
+    return hi, a - hi
+
+
+def two_product(a, b):
+    """(p, e) with p = fl(a * b) and p + e = a * b exactly (Dekker), when no step under- or
+    overflows (see the module docstring for the ranges where this is proven)."""
+    p = a * b
+    ahi, alo = _split(a)
+    bhi, blo = _split(b)
+    return p, alo * blo - (((p - ahi * bhi) - alo * bhi) - ahi * blo)
+
+
+def expansion_sign(terms: list[np.ndarray]) -> np.ndarray:
+    """Exact sign of the sum of float arrays ``terms`` (no overflow): Shewchuk's grow-expansion
+    makes them a nonoverlapping expansion, whose largest nonzero component has the sign."""
+    expansion: list[np.ndarray] = []
+    for t in terms:
+        q = t
+        for i, e in enumerate(expansion):
+            q, expansion[i] = two_sum(q, e)
+        expansion.append(q)
+    out = np.zeros(terms[0].shape, dtype=np.int8)
+    for e in expansion:  # increasing magnitude: the last nonzero component decides
+        out = np.where(e != 0, np.sign(e).astype(np.int8), out)
+    return out
+
+
+def exact_signs(ax, ay, bx, by, cx, cy, filtered=None) -> np.ndarray:
+    """Exact sign (int8: -1, 0, 1) of ``(ax-cx)(by-cy) - (ay-cy)(bx-cx)`` for 1-D float64
+    arrays of finite values, elementwise.
+
+    ``filtered`` (optional bool array) marks triples whose plain float filter already ran
+    without overflow or underflow and failed; the float filter on the scaled values is then
+    skipped for them (it would fail again). It only saves time: the result is exact either way.
+    """
+    six = np.stack([np.asarray(v, dtype=np.float64) for v in (ax, ay, bx, by, cx, cy)])
+    r = six.shape[1]
+    out = np.zeros(r, dtype=np.int8)
+    filtered = np.zeros(r, dtype=bool) if filtered is None else np.asarray(filtered, dtype=bool)
+    full: list = []
+    with np.errstate(over="ignore", under="ignore", invalid="ignore"):
+        for lo in range(0, r, _BLOCK):
+            found: list = []
+            out[lo : lo + _BLOCK] = _block(six[:, lo : lo + _BLOCK], filtered[lo : lo + _BLOCK], found)
+            full += [(lo + rows, args) for rows, args in found]
+        if full:  # stage D, once for every block: it is rare, and costs ~1000 numpy calls
+            rows = np.concatenate([f[0] for f in full])
+            out[rows] = _full(*(np.concatenate([f[1][i] for f in full]) for i in range(8)))
+    return out
+
+
+def _block(six: np.ndarray, filtered: np.ndarray, full: list) -> np.ndarray:
+    """Signs of one block of (6, R) triples; rows needing the full expansion are appended to
+    ``full`` (as (rows, arguments)) and left 0, for one vectorised pass over all blocks."""
+    out = np.zeros(six.shape[1], dtype=np.int8)
+    k = _TOP - np.frexp(np.abs(six).max(axis=0))[1]
+    scaled = np.ldexp(six, k[None, :])
+    todo = np.ones(six.shape[1], dtype=bool)
+    retry = np.nonzero(~filtered)[0]
+    if retry.size:
+        # the float filter on the scaled values: out of the window some of them were rounded
+        # (by at most 2**-1075 each, being subnormal), which moves the determinant by less than
+        # 2**-590 and the float evaluation by a few 2**-1074 more: the slack 2**-500 covers both
+        ax, ay, bx, by, cx, cy = scaled[:, retry]
+        left = (ax - cx) * (by - cy)
+        right = (ay - cy) * (bx - cx)
+        det = left - right
+        sure = np.abs(det) > _CCW_A * (np.abs(left) + np.abs(right)) + 2.0**-500
+        out[retry[sure]] = np.sign(det[sure]).astype(np.int8)
+        todo[retry[sure]] = False
+    if not todo.any():
+        return out
+    window = ((six == 0) | (np.abs(scaled) >= _WINDOW_LO)).all(axis=0)
+    w = np.nonzero(todo & window)[0]
+    if w.size:
+        out[w], rows, args = _adaptive(scaled[:, w])
+        if rows.size:
+            full.append((w[rows], args))
+    x = np.nonzero(todo & ~window)[0]
+    if x.size:
+        out[x] = _split_exponents(six[:, x])
+    return out
+
+
+def _adaptive(s: np.ndarray):
+    """Shewchuk's orient2d stages A-C on (6, R) scaled coordinates inside the window; returns
+    the signs, the rows left for stage D (the full expansion) and their arguments."""
+    ax, ay, bx, by, cx, cy = s
+    acx, bcx, acy, bcy = ax - cx, bx - cx, ay - cy, by - cy
+    left, left_t = two_product(acx, bcy)
+    right, right_t = two_product(acy, bcx)
+    detsum = np.abs(left) + np.abs(right)
+    # A (the float determinant), then B: the head expansion left + left_t - right - right_t
+    b = _two_two_diff(left, left_t, right, right_t)
+    est = b[0] + b[1] + b[2] + b[3]
+    acx_t = _diff_tail(ax, cx, acx)
+    bcx_t = _diff_tail(bx, cx, bcx)
+    acy_t = _diff_tail(ay, cy, acy)
+    bcy_t = _diff_tail(by, cy, bcy)
+    no_tail = (acx_t == 0) & (bcx_t == 0) & (acy_t == 0) & (bcy_t == 0)
+    det = left - right
+    out = np.where(np.abs(det) > _CCW_A * detsum, np.sign(det), np.sign(est)).astype(np.int8)
+    out = np.where(no_tail, _sign_of(b), out)  # no tails: B is the exact determinant
+    decided = no_tail | (np.abs(est) >= _CCW_B * detsum) | (np.abs(det) > _CCW_A * detsum)
+    # C: first-order tail terms
+    r = np.nonzero(~decided)[0]
+    if not r.size:
+        return out, r, ()
+    e = est[r]
+    bound = _CCW_C * detsum[r] + _RESULT * np.abs(e)
+    e = e + ((acx[r] * bcy_t[r] + bcy[r] * acx_t[r]) - (acy[r] * bcx_t[r] + bcx[r] * acy_t[r]))
+    ok = np.abs(e) >= bound
+    out[r[ok]] = np.sign(e[ok]).astype(np.int8)
+    d = r[~ok]
+    return out, d, tuple(v[d] for v in (acx, acx_t, bcy, bcy_t, acy, acy_t, bcx, bcx_t))
+
+
+def _diff_tail(a, b, x):
+    """The exact error of x = fl(a - b) (Two_Diff_Tail)."""
+    bvirt = a - x
+    avirt = x + bvirt
+    return (a - avirt) + (bvirt - b)
+
+
+def _two_two_diff(a1, a0, b1, b0):
+    """Expansion (ascending components) of (a1 + a0) - (b1 + b0), Shewchuk's Two_Two_Diff."""
+    i, x0 = two_sum(a0, -b0)
+    j, r0 = two_sum(a1, i)
+    i, x1 = two_sum(r0, -b1)
+    x3, x2 = two_sum(j, i)
+    return [x0, x1, x2, x3]
+
+
+def _sign_of(expansion: list[np.ndarray]) -> np.ndarray:
+    out = np.zeros(expansion[0].shape, dtype=np.int8)
+    for e in expansion:
+        out = np.where(e != 0, np.sign(e).astype(np.int8), out)
+    return out
+
+
+def _full(acx, acx_t, bcy, bcy_t, acy, acy_t, bcx, bcx_t) -> np.ndarray:
+    terms = []
+    for (u, v), sign in (((acx, acx_t), (bcy, bcy_t)), 1.0), (((acy, acy_t), (bcx, bcx_t)), -1.0):
+        for x in u:
+            for y in v:
+                p, q = two_product(x, y)
+                terms += [sign * p, sign * q]
+    return expansion_sign(terms)
+
+
+def _split_exponents(six: np.ndarray) -> np.ndarray:
+    """The exponent-split path (see the module docstring) on (6, R) raw coordinates."""
+    ax, ay, bx, by, cx, cy = six
+    mant: list[np.ndarray] = []
+    expo: list[np.ndarray] = []
+    frac = {}
+    for name, v in zip("ABCDEF", (ax, ay, bx, by, cx, cy)):
+        frac[name] = np.frexp(v)
+    # det = ax*by - ax*cy - cx*by - ay*bx + ay*cx + cy*bx
+    for u, v, sign in (("A", "D", 1.0), ("A", "F", -1.0), ("E", "D", -1.0), ("B", "C", -1.0), ("B", "E", 1.0), ("F", "C", 1.0)):
+        (mu, eu), (mv, ev) = frac[u], frac[v]
+        p, q = two_product(mu, mv)  # |mu|, |mv| in [0.5, 1): exact
+        for t in (p, q):
+            m, e = np.frexp(sign * t)
+            mant.append(m)
+            expo.append(np.where(m == 0, _ZERO_EXP, e.astype(np.int64) + eu + ev))
+    m = np.stack(mant, axis=1)
+    x = np.stack(expo, axis=1)
+    order = np.argsort(-x, axis=1, kind="stable")
+    m = np.take_along_axis(m, order, axis=1)
+    x = np.take_along_axis(x, order, axis=1)
+    start = np.ones(x.shape, dtype=bool)
+    start[:, 1:] = (x[:, :-1] - x[:, 1:]) > _GAP
+    cluster = np.cumsum(start, axis=1) - 1
+    top = np.minimum.accumulate(np.where(start, x, np.iinfo(np.int64).max), axis=1)
+    shift = np.clip(x - top + _CLUSTER_TOP, -2000, 2000)  # zero terms are clipped; they stay 0
+    values = np.ldexp(m, shift.astype(np.int32))
+    out = np.zeros(x.shape[0], dtype=np.int8)
+    todo = np.arange(x.shape[0])
+    for c in range(x.shape[1]):
+        vals = np.where(cluster[todo] == c, values[todo], 0.0)
+        sign = expansion_sign(list(vals.T))
+        out[todo] = sign
+        todo = todo[sign == 0]
+        if not todo.size:
+            break
+    return out
