@@ -38,7 +38,7 @@ guessed.
 >>> to_plane([[1.0, 2.0, 3.0, 0.5]], up="y", row_format="xyzw").tolist()
 [[1.0, -3.0]]
 >>> plane_warnings([[0, 0, 0], [1, 0.01, 0], [1, 0.02, 1], [0, 0.01, 1]], up="z")
-["the points spread 1 along the up axis z but only 0.02 along y: they do not lie roughly in the table plane; did you mean up: y (or -y)?"]
+['the points spread 1 along the up axis z but only 0.02 along y: they do not lie roughly in the table plane; did you mean up: y (or -y)?']
 """
 
 from __future__ import annotations
