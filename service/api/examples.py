@@ -44,6 +44,15 @@ CLASSIFY = {
         "`consistent` lists the 7 stored strata agreeing with the known points' signs, `possible` counts "
         "strata and states per kind, `states` keeps the kinds on which they all agree.",
     ),
+    "noise": _ex(
+        "Perception noise: 5 mm standard deviation on every point, 10^4 samples",
+        {
+            "points": [[0, 0], [0.4, 0], [0.4, 0.3], [0, 0.3], [0.1, 0.2], [0.3, 0.02]],
+            "noise": {"sigma": 0.005, "samples": 10000, "seed": 0},
+        },
+        "`probabilities` gives every stratum and state reached, the most likely one, the probability "
+        "that the reported stratum is wrong, and the 95 % half-width of every probability.",
+    ),
     "batch": _ex(
         "A batch of two configurations",
         {"configurations": [[[0, 0], [1, 0], [0, 1]], [[0, 0], [0, 1], [1, 0]]]},

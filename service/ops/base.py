@@ -35,6 +35,8 @@ class Limits:
     max_vertices: int = 200_000
     max_meshes: int = 64
     max_consistent: int = 1_000
+    max_samples: int = 100_000
+    max_frames: int = 100_000
 
 
 def describe_kind(kind: str) -> str:

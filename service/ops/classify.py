@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -14,6 +14,7 @@ from ..core.errors import (
 )
 from ..core.frames import check_up, plane_basis, plane_warnings, rows_to_points, to_plane
 from ..core.graph import NotAStratum
+from ..core.noise import estimate, noise_factors
 from ..core.orientation import coincident_pairs, near_walls, orientation_signs
 from ..core.signs import (
     MAX_CODE_N,
@@ -23,11 +24,13 @@ from ..core.signs import (
     triples,
 )
 from ..core.symmetry import sn_label
-from .base import PayloadTooLarge, ServiceBase
+from .base import NotStored, PayloadTooLarge, ServiceBase
 
 __all__ = ["ClassifyOps"]
 
 _ANSWER_CACHE_MAX = 1 << 17
+#: samples drawn when a noise request does not say
+DEFAULT_SAMPLES = 10_000
 
 
 def _shape_groups(configurations: Sequence):
@@ -109,7 +112,14 @@ class ClassifyOps(ServiceBase):
         return q, warnings
 
     def classify(
-        self, points, tolerance: float = 0.0, normal=None, *, up: str | None = None, row_format: str | None = None
+        self,
+        points,
+        tolerance: float = 0.0,
+        normal=None,
+        *,
+        up: str | None = None,
+        row_format: str | None = None,
+        noise: Mapping | None = None,
     ) -> dict:
         """The sign vector of a configuration, its stratum and states (see the API docs).
 
@@ -117,13 +127,26 @@ class ClassifyOps(ServiceBase):
         ``row_format="xyzw"``. 3D points are seen from above along ``up`` (default ``"z"``) or
         along ``normal`` (see :mod:`service.core.frames`). The answer's ``signs`` is a string of
         ``+``/``-``/``0`` in the paper's triple order (:func:`service.core.signs.triples`).
+        ``noise`` (``{"sigma", "samples", "seed"}``, see :mod:`service.core.noise`) adds
+        ``probabilities``.
         """
         if not (isinstance(tolerance, (int, float)) and np.isfinite(tolerance) and tolerance >= 0):
             raise InvalidInput("tolerance must be a finite number >= 0")
         occluded = _occluded(points)
         if occluded:
+            if noise is not None:
+                raise InvalidInput(
+                    "noise with occluded (null) points is not supported: give every point, or leave out noise"
+                )
             return self._classify_occluded(points, occluded, tolerance, normal, up, row_format)
         q, warnings = self._points(points, normal, up, row_format)
+        noise_spec = self._noise_spec(noise, q.shape[0]) if noise is not None else None
+        out = self._classify_plane(q, warnings, tolerance)
+        if noise_spec is not None:
+            out["probabilities"] = self._probabilities(q, noise_spec, out)
+        return out
+
+    def _classify_plane(self, q: np.ndarray, warnings: list[str], tolerance: float) -> dict:
         n = q.shape[0]
         s = orientation_signs(q)
         degenerate = (s == 0) | (near_walls(q, tolerance) if tolerance > 0 else False)
@@ -142,6 +165,7 @@ class ClassifyOps(ServiceBase):
             "note": None,
             "warnings": warnings,
             "occluded": [],
+            "probabilities": None,
         }
         if n not in self.atlases or degenerate.any():
             out["valid"] = find_violation(s) is None if n <= 12 else None
@@ -213,6 +237,7 @@ class ClassifyOps(ServiceBase):
             "note": None,
             "warnings": warnings,
             "occluded": [i + 1 for i in occluded],
+            "probabilities": None,
         }
         if n not in self.atlases:
             out["note"] = f"{names} occluded, and no stored stratum exists for n={n}: the store holds {self._held()}"
@@ -237,6 +262,57 @@ class ClassifyOps(ServiceBase):
         if out["states"] and found.size == atlas.n_strata:
             out["note"] += "; states listed are those all of them share"
         return out
+
+    def _noise_spec(self, noise: Mapping, n: int) -> tuple[np.ndarray, int, int]:
+        """(factors, samples, seed) of a noise request, checked."""
+        if not isinstance(noise, Mapping) or "sigma" not in noise:
+            raise InvalidInput('noise is {"sigma": s | [s_1..s_n] | [[[a, b], [b, d]], ...], "samples": N, "seed": k}')
+        extra = set(noise) - {"sigma", "samples", "seed"}
+        if extra:
+            raise InvalidInput(f"noise takes sigma, samples and seed; got {', '.join(sorted(extra))}")
+        samples, seed = noise.get("samples", DEFAULT_SAMPLES), noise.get("seed", 0)
+        if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
+            raise InvalidInput(f"noise.samples must be an integer >= 1; got {samples!r}")
+        if samples > self.limits.max_samples:
+            raise PayloadTooLarge(f"noise.samples is at most {self.limits.max_samples}; got {samples}")
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise InvalidInput(f"noise.seed must be an integer >= 0; got {seed!r}")
+        return noise_factors(noise["sigma"], n), int(samples), int(seed)
+
+    def _probabilities(self, q: np.ndarray, spec: tuple[np.ndarray, int, int], out: dict) -> dict:
+        """The ``probabilities`` member of a classify answer under noise."""
+        n = q.shape[0]
+        if n not in self.atlases:
+            raise NotStored(f"noise needs the stored strata of n={n}: the store holds {self._held()}")
+        atlas = self.atlases[n]
+        factors, samples, seed = spec
+        est = estimate(q, factors, samples, seed, atlas.strat)
+        cap = self.limits.max_consistent
+        strata = [
+            {"signs": self._signs(atlas.codes[i], n), "p": float(p)} for i, p in zip(est.index[:cap].tolist(), est.p[:cap])
+        ]
+        reported = out["stratum"]["signs"] if out["stratum"] is not None else None
+        p_reported = 0.0
+        if reported is not None:
+            at = np.nonzero(est.index == atlas.index_of(encode(orientation_signs(q))))[0]
+            p_reported = float(est.p[at[0]]) if at.size else 0.0
+        return {
+            "strata": strata,
+            "strata_count": int(est.index.size),
+            "states": {
+                kind: [{"label": self._signs(c, n), "p": float(p)} for c, p in zip(codes.tolist(), probs)]
+                for kind, (codes, probs) in est.states.items()
+            },
+            "most_likely": strata[0]["signs"] if strata else None,
+            "reported": reported,
+            "p_wrong": None if reported is None else 1.0 - p_reported,
+            "p_reported": None if reported is None else p_reported,
+            "wall": est.wall,
+            "method": est.method,
+            "samples": est.samples,
+            "seed": seed,
+            "interval": est.interval,
+        }
 
     def _summarise(self, out: dict, atlas, found: np.ndarray) -> None:
         """consistent (capped), consistent_count, states all agree on, possible counts."""
@@ -287,6 +363,7 @@ class ClassifyOps(ServiceBase):
                 "note": None,
                 "warnings": [],
                 "occluded": [],
+                "probabilities": None,
             }
             if len(cache) < _ANSWER_CACHE_MAX:
                 cache[key] = hit

@@ -32,6 +32,7 @@ def test_square_is_sigma_star(client):
         "note": None,
         "warnings": [],
         "occluded": [],
+        "probabilities": None,
     }
 
 
@@ -66,6 +67,7 @@ def test_exact_zero_lists_both_resolutions(client):
         "note": "1 triple(s) lie on a wall; 2 stored strata resolve them; states listed are those all of them share",
         "warnings": [],
         "occluded": [],
+        "probabilities": None,
     }
 
 

@@ -46,7 +46,8 @@ def classify(svc: ServiceDep, body: Annotated[ClassifyRequest, Body(openapi_exam
     frame = {"up": body.up, "row_format": body.row_format}
     if body.configurations is not None:
         return _batch_reply(svc, svc.classify_keys(body.configurations, body.tolerance, body.normal, **frame))
-    return reply(ClassifyResult, svc.classify(body.points, body.tolerance, body.normal, **frame))
+    noise = body.noise.model_dump() if body.noise is not None else None
+    return reply(ClassifyResult, svc.classify(body.points, body.tolerance, body.normal, noise=noise, **frame))
 
 
 # per service: (n, stratum index) -> the JSON of that stratum's classify answer, validated once

@@ -9,7 +9,7 @@ Shared field types live in :mod:`.common`; a new concern adds its own module and
 its public models here.
 """
 
-from .classify import ClassifyBatch, ClassifyRequest, ClassifyResult
+from .classify import ClassifyBatch, ClassifyRequest, ClassifyResult, Noise, Probabilities
 from .common import Coord, InPlane, Normal, Point, Row, RowFormat, Signs, Strict, StrictInt, Tolerance, Up, check_rows
 from .mesh import (
     MeshBody,
@@ -48,6 +48,8 @@ __all__ = [
     "ClassifyRequest",
     "ClassifyResult",
     "ClassifyBatch",
+    "Noise",
+    "Probabilities",
     "Stratum",
     "NeighborItem",
     "Neighbors",

@@ -2,12 +2,82 @@
 
 from __future__ import annotations
 
-from pydantic import BaseModel, Field, model_validator
+import math
+from typing import Annotated, Any
 
-from .common import InPlane, Row, Tolerance, check_rows
+from pydantic import BaseModel, BeforeValidator, Field, model_validator
+
+from .common import InPlane, Row, Strict, StrictInt, Tolerance, check_rows
 from .strata import Stratum
 
-__all__ = ["ClassifyRequest", "ClassifyResult", "ClassifyBatch"]
+__all__ = ["Noise", "ClassifyRequest", "ClassifyResult", "ClassifyBatch", "Probabilities", "StratumP", "StateP"]
+
+
+def _number(v: Any) -> bool:
+    return not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
+
+
+def _sigma(v: Any) -> Any:
+    """One clear message for each way a sigma can be wrong (negative, ragged, not numbers)."""
+    shape = "a number, a list of one number per point, or a list of one 2x2 covariance [[a, b], [b, d]] per point"
+    if _number(v):
+        if v < 0:
+            raise ValueError(f"sigma must be >= 0 (a standard deviation in the input's units); got {v}")
+        return v
+    if not isinstance(v, list) or not v:
+        raise ValueError(f"sigma is {shape}")
+    if all(_number(x) for x in v):
+        bad = [i for i, x in enumerate(v) if x < 0]
+        if bad:
+            raise ValueError(f"sigma must be >= 0 (standard deviations); p{bad[0] + 1} has {v[bad[0]]}")
+        return v
+    ok = all(
+        isinstance(c, list) and len(c) == 2 and all(isinstance(r, list) and len(r) == 2 and all(map(_number, r)) for r in c)
+        for c in v
+    )
+    if not ok:
+        raise ValueError(f"sigma is {shape}")
+    return v
+
+
+class Noise(Strict):
+    """Gaussian positional noise of the points, in the input's units (2x2: table coordinates)."""
+
+    sigma: Annotated[
+        float | list[float] | list[list[list[float]]],
+        BeforeValidator(_sigma),
+        Field(
+            description="one standard deviation for every point, one per point, or a 2x2 covariance per point "
+            "(in the table plane's coordinates u, v; symmetric positive semi-definite)"
+        ),
+    ]
+    samples: StrictInt = Field(default=10_000, ge=1, description="Monte-Carlo samples (at most /v1/meta limits.max_samples)")
+    seed: StrictInt = Field(default=0, ge=0, description="seed of the sampler: the same seed gives the same answer")
+
+
+class StratumP(BaseModel):
+    signs: str
+    p: float
+
+
+class StateP(BaseModel):
+    label: str
+    p: float
+
+
+class Probabilities(BaseModel):
+    strata: list[StratumP] = Field(description="every stratum reached, highest probability first (capped)")
+    strata_count: int = Field(description="how many strata were reached")
+    states: dict[str, list[StateP]] = Field(description="kind -> every state reached, highest first")
+    most_likely: str | None = Field(description="the most likely stratum")
+    reported: str | None = Field(description="the stratum of the points as given (null on or near a wall)")
+    p_reported: float | None = Field(description="its probability")
+    p_wrong: float | None = Field(description="the probability that the reported stratum is wrong")
+    wall: float = Field(description="the probability of a sample exactly on a wall (noise-free points only)")
+    method: str = Field(description="`exact` (no noise at all) or `sampled`")
+    samples: int
+    seed: int
+    interval: float = Field(description="half-width at 95 % of every probability (1.96 * 0.5 / sqrt(samples)); 0 when exact")
 
 
 class ClassifyRequest(InPlane):
@@ -18,11 +88,14 @@ class ClassifyRequest(InPlane):
     )
     configurations: list[list[Row | None]] | None = Field(default=None, description="a batch of configurations")
     tolerance: Tolerance = 0.0
+    noise: Noise | None = Field(default=None, description="positional uncertainty of `points`: adds `probabilities`")
 
     @model_validator(mode="after")
     def _one(self):
         if (self.points is None) == (self.configurations is None):
             raise ValueError("give exactly one of 'points' and 'configurations'")
+        if self.noise is not None and self.points is None:
+            raise ValueError("noise applies to one configuration ('points'), not to a batch")
         if self.points is not None:
             check_rows(self.points, self.row_format, "points", allow_null=True)
         for i, c in enumerate(self.configurations or []):
@@ -48,6 +121,7 @@ class ClassifyResult(BaseModel):
     valid: bool | None = Field(description="the signs pass every 4- and 5-point relation (n <= 12)")
     note: str | None
     occluded: list[int] = Field(description="the occluded points (1-based), given as `null`")
+    probabilities: Probabilities | None = Field(description="with `noise`: probabilities of strata and states")
     warnings: list[str] = Field(
         description="empty when all is well; e.g. the points do not lie roughly in the table plane of `up`"
     )
