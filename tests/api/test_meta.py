@@ -28,6 +28,8 @@ def test_meta_tables(client, api_store_n6):
         "max_vertices": 200_000,
         "max_meshes": 64,
         "max_consistent": 1_000,
+        "max_samples": 100_000,
+        "max_frames": 100_000,
     }
     t = body["tables"]
     assert {n: (t[n]["strata"], t[n]["states"]["sn"], t[n]["states"]["sigma"]) for n in t} == {
