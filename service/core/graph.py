@@ -213,13 +213,27 @@ class Atlas:
 
     # ---- masks ---------------------------------------------------------------------------
     def movable_edges(self, movable) -> np.ndarray:
-        """(E,) bool: edges whose triple contains a point of ``movable`` (0-based points)."""
-        allowed = np.zeros(self.n, dtype=bool)
-        idx = np.asarray(list(movable), dtype=np.int64)
-        if idx.size and (idx.min() < 0 or idx.max() >= self.n):
-            raise InvalidInput(f"movable points must be in 0..{self.n - 1}")
-        allowed[idx] = True
-        return allowed[self._edge_points].any(axis=1)
+        """(E,) bool: edges whose triple contains a point of ``movable`` (0-based points).
+
+        Cached per movable set (at most 2**n of them): the array is read-only.
+        """
+        return self._movable(movable)[0]
+
+    def _movable(self, movable) -> tuple[np.ndarray, list[bool]]:
+        """(mask, mask as a list) of :meth:`movable_edges`, cached per movable set."""
+        key = frozenset(int(p) for p in movable)
+        cache = self.__dict__.setdefault("_movable_cache", {})
+        hit = cache.get(key)
+        if hit is None:
+            allowed = np.zeros(self.n, dtype=bool)
+            idx = np.asarray(sorted(key), dtype=np.int64)
+            if idx.size and (idx.min() < 0 or idx.max() >= self.n):
+                raise InvalidInput(f"movable points must be in 0..{self.n - 1}")
+            allowed[idx] = True
+            mask = allowed[self._edge_points].any(axis=1)
+            mask.flags.writeable = False
+            hit = cache[key] = (mask, mask.tolist())
+        return hit
 
     @cached_property
     def internal(self) -> np.ndarray:
@@ -290,7 +304,15 @@ class Atlas:
         return g
 
     def state_graph_node_link(self, kind: str) -> dict:
-        """:meth:`state_graph` as node-link JSON with ``+``/``-`` labels as node ids."""
+        """:meth:`state_graph` as node-link JSON with ``+``/``-`` labels as node ids.
+
+        Built once per kind: treat it as read-only."""
+        cache = self.__dict__.setdefault("_node_link_cache", {})
+        if kind not in cache:
+            cache[kind] = self._build_node_link(kind)
+        return cache[kind]
+
+    def _build_node_link(self, kind: str) -> dict:
         g = self.state_graph(kind)
         name = {c: to_string(decode(c, self.n)) for c in g.nodes}
         return {
@@ -324,7 +346,7 @@ class Atlas:
         targets = targets[~blocked[targets]]
         edge_ok = None
         if movable is not None:
-            edge_ok = self.movable_edges(movable).tolist()
+            edge_ok = self._movable(movable)[1]
             self._check_fixed(source, targets, movable)
         return self._astar(int(source), targets, edge_ok, blocked.tolist(), movable)
 
@@ -456,21 +478,7 @@ class Atlas:
         if avoid is not None:
             blocked[np.asarray(list(avoid), dtype=np.int64)] = True
         self._check_ends(source, np.asarray([target]), blocked, "state", "states")
-        ea = np.asarray(self.strat.edge_a, dtype=np.int64)
-        eb = np.asarray(self.strat.edge_b, dtype=np.int64)
-        ok = of[ea] != of[eb]
-        if movable is not None:
-            ok &= self.movable_edges(movable)
-        edges = np.nonzero(ok)[0]
-        sa, sb = of[ea[edges]], of[eb[edges]]
-        lo, hi = np.minimum(sa, sb), np.maximum(sa, sb)
-        keys, first = np.unique(lo * k + hi, return_index=True)
-        rep = edges[first]
-        adj: dict[int, list[tuple[int, int]]] = {}
-        for key, e in zip(keys.tolist(), rep.tolist()):
-            a, b = divmod(key, k)
-            adj.setdefault(a, []).append((b, e))
-            adj.setdefault(b, []).append((a, e))
+        adj = self._quotient_adjacency(kind, None if movable is None else frozenset(int(p) for p in movable))
         parent = {source: (-1, -1)}
         queue = deque([source])
         while queue:
@@ -482,6 +490,36 @@ class Atlas:
                     parent[v] = (u, e)
                     queue.append(v)
         raise NoPath(self._why(len(parent), movable, "states"), "unreachable", len(parent))
+
+    def _quotient_adjacency(self, kind: str, movable: frozenset | None) -> dict[int, list[tuple[int, int]]]:
+        """State index -> [(neighbour state, lowest allowed stratum edge realising it)], the
+        quotient graph of ``kind`` restricted to the edges ``movable`` may cross; cached per
+        (kind, movable set), the most recent 256 of them."""
+        cache = self.__dict__.setdefault("_quotient_cache", {})
+        key = (kind, movable)
+        adj = cache.pop(key, None)
+        if adj is None:
+            labels, of = self._state_index(kind)
+            k = labels.size
+            ea = np.asarray(self.strat.edge_a, dtype=np.int64)
+            eb = np.asarray(self.strat.edge_b, dtype=np.int64)
+            ok = of[ea] != of[eb]
+            if movable is not None:
+                ok &= self._movable(movable)[0]
+            edges = np.nonzero(ok)[0]
+            sa, sb = of[ea[edges]], of[eb[edges]]
+            lo, hi = np.minimum(sa, sb), np.maximum(sa, sb)
+            keys, first = np.unique(lo * k + hi, return_index=True)
+            rep = edges[first]
+            adj = {}
+            for key2, e in zip(keys.tolist(), rep.tolist()):
+                a, b = divmod(key2, k)
+                adj.setdefault(a, []).append((b, e))
+                adj.setdefault(b, []).append((a, e))
+            if len(cache) >= 256:
+                cache.pop(next(iter(cache)))
+        cache[key] = adj  # most recently used last
+        return adj
 
     def edge_endpoints_in(self, edge: int, from_node: int) -> tuple[int, int]:
         """(from, to) stratum indices of ``edge``, oriented to leave stratum ``from_node``."""

@@ -81,3 +81,12 @@ def test_errors(client, params, status, slug, detail):
         assert r.status_code == status and r.json()["type"] == f"/problems/{slug}"
         if detail:
             assert r.json()["detail"] == detail
+
+
+def test_state_graph_answers_are_served_from_one_serialisation(client, svc):
+    first = client.get("/v1/states/graph?n=6&kind=cyclic")
+    second = client.get("/v1/states/graph?n=6&kind=cyclic")
+    assert first.status_code == 200 and first.content == second.content
+    assert first.json() == svc.state_graph(6, "cyclic")
+    assert client.get("/v1/states?n=6&kind=sigma").json() == svc.states(6, "sigma")
+    assert client.get("/v1/states/graph?n=6&kind=nope").status_code == 422

@@ -9,12 +9,13 @@ second trip through the thread pool, which on a 2-core machine costs about as mu
 from __future__ import annotations
 
 from functools import lru_cache
-from typing import Any
+from typing import Any, Callable
+from weakref import WeakKeyDictionary
 
 from fastapi.responses import Response
 from pydantic import TypeAdapter
 
-__all__ = ["reply"]
+__all__ = ["reply", "reply_once"]
 
 
 @lru_cache(maxsize=None)
@@ -26,3 +27,17 @@ def reply(model: Any, data: Any) -> Response:
     """``data`` checked against ``model`` (the route's ``response_model``), as a JSON response."""
     adapter = _adapter(model)
     return Response(adapter.dump_json(adapter.validate_python(data), by_alias=True), media_type="application/json")
+
+
+_ONCE: WeakKeyDictionary = WeakKeyDictionary()
+
+
+def reply_once(svc: Any, key: Any, model: Any, make: Callable[[], Any]) -> Response:
+    """:func:`reply` for an answer that never changes for a loaded service (a state graph):
+    validated and serialised on the first call, the bytes reused after."""
+    cache = _ONCE.setdefault(svc, {})
+    body = cache.get((model, key))
+    if body is None:
+        adapter = _adapter(model)
+        body = cache[(model, key)] = adapter.dump_json(adapter.validate_python(make()), by_alias=True)
+    return Response(body, media_type="application/json")

@@ -10,7 +10,7 @@ from ..deps import ServiceDep
 from ..examples import KIND, N
 from ..problems import responses
 from ..schemas import StateGraph, StatesList
-from . import reply
+from . import reply, reply_once
 
 router = APIRouter(prefix="/v1/states", tags=["states"])
 
@@ -38,7 +38,7 @@ KindQuery = Annotated[
     responses=responses(404, 422, 503),
 )
 def list_states(svc: ServiceDep, n: NQuery, kind: KindQuery = "sn"):
-    return reply(StatesList, svc.states(n, kind))
+    return reply_once(svc, (n, kind), StatesList, lambda: svc.states(n, kind))
 
 
 @router.get(
@@ -53,4 +53,4 @@ def list_states(svc: ServiceDep, n: NQuery, kind: KindQuery = "sn"):
     responses=responses(404, 422, 503),
 )
 def state_graph(svc: ServiceDep, n: NQuery, kind: KindQuery = "sn"):
-    return reply(StateGraph, svc.state_graph(n, kind))
+    return reply_once(svc, (n, kind), StateGraph, lambda: svc.state_graph(n, kind))
