@@ -21,9 +21,10 @@ of the bounding box of the projected vertices. The default, :data:`DEFAULT_TOLER
 7 micrometres on a 0.6 m x 0.4 m cloth: far above float noise and the rounding of a mesh file
 written with 6 decimals, far below the spacing of any mesh a simulator produces. 0 means exact.
 
-3D vertices are projected onto the table plane z = 0 seen from above (drop z), or onto the plane
-with a given normal seen from the side it points to. Signs are exact for the projected floats:
-dropping z is exact, another normal goes through a float rotation first.
+3D vertices are seen from above along the up axis (default z: drop z) or a normal, as
+:mod:`service.core.frames` defines; an axis is an exact coordinate selection, another normal a
+float rotation (signs are then exact for the projected floats). SoftGym rows of 4 need
+``row_format="xyzw"``.
 
 >>> project(np.array([[1.0, 2.0, 3.0]])).tolist()
 [[1.0, 2.0]]
@@ -42,6 +43,7 @@ from functools import lru_cache
 import numpy as np
 
 from .errors import InvalidInput
+from .frames import to_plane
 from .model import Stratification
 from .orientation import CCW_ERRBOUND_A, near_walls, orientation_signs
 
@@ -72,36 +74,13 @@ CORNER_PAIRS = ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))
 _TINY = 2.0**-400
 
 
-def project(vertices, normal=None) -> np.ndarray:
-    """(N, 2) table coordinates of (N, 2) or (N, 3) vertices.
-
-    Without ``normal`` (or with (0, 0, 1)) 3D vertices drop z: the plane z = 0 seen from above.
-    With another normal the vertices are projected onto the plane through the origin orthogonal
-    to it, in a right-handed frame (u, v, normal): seen from the side the normal points to.
-    """
-    v = np.asarray(vertices, dtype=np.float64)
-    if v.ndim != 2 or v.shape[1] not in (2, 3):
-        raise InvalidInput(f"vertices must have shape (N, 2) or (N, 3); got {v.shape}")
-    if not np.isfinite(v).all():
-        raise InvalidInput("vertex coordinates must be finite numbers")
-    if v.shape[1] == 2:
-        if normal is not None:
-            raise InvalidInput("a projection normal applies to 3D vertices only")
-        return v
-    if normal is None:
-        return v[:, :2].copy()
-    nrm = np.asarray(normal, dtype=np.float64)
-    if nrm.shape != (3,) or not np.isfinite(nrm).all() or not np.any(nrm):
-        raise InvalidInput("normal must be a nonzero finite 3-vector")
-    if nrm[0] == 0 and nrm[1] == 0 and nrm[2] > 0:
-        return v[:, :2].copy()
-    w = nrm / np.linalg.norm(nrm)
-    # u: the x axis made orthogonal to w (the y axis when w is along x), v = w x u
-    seed = np.array([1.0, 0.0, 0.0]) if abs(w[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = seed - w * (seed @ w)
-    u /= np.linalg.norm(u)
-    vv = np.cross(w, u)
-    return np.stack([v @ u, v @ vv], axis=1)
+def project(vertices, normal=None, up=None, row_format=None) -> np.ndarray:
+    """(N, 2) table coordinates of (N, 2), (N, 3) or (with ``row_format="xyzw"``) (N, 4) vertices,
+    seen from above along ``up`` (default ``"z"``) or ``normal``: :func:`service.core.frames.to_plane`."""
+    v = to_plane(vertices, up, normal, row_format)
+    if v.ndim != 2:
+        raise InvalidInput(f"vertices must be rows (N, 2), (N, 3) or (N, 4); got shape {list(np.shape(vertices))}")
+    return v
 
 
 def absolute_tolerance(points: np.ndarray, tolerance: float) -> float:
@@ -271,7 +250,8 @@ def _n_triples(n: int) -> int:
 
 
 def distribution(
-    vertices, corners, strat5: Stratification, kind: str = "sn", normal=None, tolerance: float = DEFAULT_TOLERANCE
+    vertices, corners, strat5: Stratification, kind: str = "sn", normal=None, tolerance: float = DEFAULT_TOLERANCE,
+    up=None,
 ) -> MeshDistribution:
     """The distribution of a mesh's vertices over the states of ``kind`` (n = 5, m = 5).
 
@@ -280,7 +260,7 @@ def distribution(
     if strat5.n != M:
         raise InvalidInput(f"the mesh distribution uses the n={M} stratification; got n={strat5.n}")
     labels, table = zone_table(strat5, kind)
-    points = project(vertices, normal)
+    points = project(vertices, normal, up)
     vs = vertex_signs(points, corners, absolute_tolerance(points, tolerance))
     return bin_zones(vs, points.shape[0], labels, table)
 

@@ -19,6 +19,7 @@ from ..core.mesh import (
     vertex_signs,
     zone_table,
 )
+from ..core.frames import plane_warnings, rows_to_points
 from ..core.mesh_topology import auto_corners
 from ..core.orientation import coincident_pairs
 from ..io.meshes import MeshData, read_mesh
@@ -31,18 +32,19 @@ MESH_MS = (5,)
 
 
 class MeshOps(ServiceBase):
-    def _mesh_points(self, vertices, normal) -> np.ndarray:
+    def _mesh_points(self, vertices, normal, up=None, row_format=None) -> tuple[np.ndarray, list[str]]:
+        """(table coordinates (N, 2), plane warnings) of the vertices seen from above."""
         v = vertices if isinstance(vertices, np.ndarray) else np.asarray(vertices, dtype=np.float64)
         if v.dtype.kind not in "iuf":
             raise InvalidInput("vertices must be numbers")
-        v = v.astype(np.float64, copy=False)
-        if v.ndim != 2 or v.shape[1] not in (2, 3):
+        v = rows_to_points(v.astype(np.float64, copy=False), row_format)
+        if v.ndim != 2:
             raise InvalidInput(f"vertices must be a list of [x, y] or [x, y, z]; got shape {list(v.shape)}")
         if v.shape[0] > self.limits.max_vertices:
             raise PayloadTooLarge(f"a mesh has at most {self.limits.max_vertices} vertices; got {v.shape[0]}")
         if v.shape[0] < 5:
             raise InvalidInput(f"a mesh needs the 4 corners and at least one more vertex; got {v.shape[0]}")
-        return project(v, normal)
+        return project(v, normal, up), plane_warnings(v, up, normal)
 
     @staticmethod
     def _mesh_data(vertices, faces=None) -> MeshData:
@@ -78,15 +80,18 @@ class MeshOps(ServiceBase):
                 )
         return c, []
 
-    def _mesh(self, vertices, corners, kind: str, m: int, normal, tolerance, faces=None) -> tuple[MeshDistribution, dict]:
+    def _mesh(
+        self, vertices, corners, kind: str, m: int, normal, tolerance, faces=None, up=None, row_format=None
+    ) -> tuple[MeshDistribution, dict]:
         if isinstance(m, bool) or m not in MESH_MS:
             raise InvalidInput(
                 f"m must be one of {', '.join(map(str, MESH_MS))} (the 4 corners and m - 4 vertices); got m={m!r}"
             )
         atlas = self._kind(MESH_M, kind)
         md = self._mesh_data(vertices, faces)
-        points = self._mesh_points(md.vertices, normal)
-        c, warnings = self._corners(md, corners, points.shape[0])
+        points, warnings = self._mesh_points(md.vertices, normal, up, row_format)
+        c, more = self._corners(md, corners, points.shape[0])
+        warnings += more
         pairs = coincident_pairs(points[c])
         if pairs:
             named = [(int(c[a]), int(c[b])) for a, b in pairs]
@@ -114,6 +119,8 @@ class MeshOps(ServiceBase):
         normal=None,
         tolerance: float = DEFAULT_TOLERANCE,
         faces=None,
+        up=None,
+        row_format=None,
     ) -> dict:
         """Zones and the state histogram of a mesh's vertices (corners p1..p4, vertex p5).
 
@@ -124,7 +131,7 @@ class MeshOps(ServiceBase):
         diagonal of the projected vertices (see :mod:`service.core.mesh`); a vertex within it
         of a wall is listed in ``on_wall``.
         """
-        d, extra = self._mesh(vertices, corners, kind, m, normal, tolerance, faces)
+        d, extra = self._mesh(vertices, corners, kind, m, normal, tolerance, faces, up, row_format)
         names = [self._signs(c, MESH_M) for c in d.labels.tolist()]
         lookup = np.array(names + [None], dtype=object)
         return {
@@ -148,6 +155,8 @@ class MeshOps(ServiceBase):
         m: int = MESH_M,
         normal=None,
         tolerance: float = DEFAULT_TOLERANCE,
+        up=None,
+        row_format=None,
     ) -> dict:
         """Euclidean distances between the normalised histograms of several meshes (Fig 13)."""
         if not meshes:
@@ -161,7 +170,7 @@ class MeshOps(ServiceBase):
         dists, warnings = [], []
         for i, (mesh, md) in enumerate(zip(meshes, datas)):
             try:
-                d, extra = self._mesh(md, mesh.get("corners"), kind, m, normal, tolerance)
+                d, extra = self._mesh(md, mesh.get("corners"), kind, m, normal, tolerance, None, up, row_format)
             except ClothstrataError as exc:
                 exc.args = (f"meshes[{i}]: {exc.args[0]}",) + exc.args[1:]
                 raise

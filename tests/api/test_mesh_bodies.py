@@ -40,9 +40,9 @@ def test_flat_and_nested_and_binary_bodies_agree(client):
 @pytest.mark.parametrize(
     "query, headers, body, detail",
     [
-        ("corners=0,3,11,8", {}, b"\0" * 288, "header.x-shape: an application/octet-stream body needs the header X-Shape: N,2 or N,3"),
+        ("corners=0,3,11,8", {}, b"\0" * 288, "header.x-shape: an application/octet-stream body needs the header X-Shape: N,2 or N,3 (N,4 with row_format=xyzw)"),
         ("corners=0,3,11,8", {"x-shape": "12,3"}, b"\0" * 100,
-         "header.x-shape: X-Shape 12,3 with float64 needs 288 bytes (d = 2 or 3); the body has 100"),
+         "header.x-shape: X-Shape 12,3 with float64 needs 288 bytes (d = 2, 3 or 4); the body has 100"),
         ("", {"x-shape": "12,3"}, b"\0" * 288, "query.corners: field required: corners=c1,c2,c3,c4 (0-based)"),
         ("corners=0,3,11", {"x-shape": "12,3"}, b"\0" * 288, "query.corners: corners needs 4 vertex indices; got 3"),
         ("corners=0,3,11,8&m=five", {"x-shape": "12,3"}, b"\0" * 288, "query.m: m='five' is not a number"),
@@ -119,3 +119,26 @@ def test_corners_that_look_one_based(client):
         "three of the 4 corners lie on a line (or within the tolerance of one), so every vertex is on a wall; "
         "the corner indices look 1-based (indices are 0-based)"
     ]
+
+
+def test_up_axis_and_softgym_rows(client):
+    """The same cloth in a y-up frame (SoftGym: x, y up, z; x, -z is seen from above) and as
+    N x 4 particle rows gives the same zones; rows of 4 without row_format are refused."""
+    want = client.post("/v1/mesh/distribution", json={"vertices": _GRID, "corners": _CORNERS}).json()
+    g = np.asarray(_GRID)
+    y_up = np.stack([g[:, 0], g[:, 2], -g[:, 1]], axis=1)
+    got = client.post("/v1/mesh/distribution", json={"vertices": y_up.tolist(), "corners": _CORNERS, "up": "y"}).json()
+    assert got["zones"] == want["zones"] and got["warnings"] == []
+    rows = np.concatenate([y_up, np.ones((len(g), 1))], axis=1)
+    got = client.post("/v1/mesh/distribution", json={"vertices": rows.tolist(), "corners": _CORNERS, "up": "y", "row_format": "xyzw"}).json()
+    assert got["zones"] == want["zones"]
+    r = client.post("/v1/mesh/distribution?corners=0,3,11,8&up=y&row_format=xyzw", content=rows.astype("<f8").tobytes(),
+                    headers={"content-type": "application/octet-stream", "x-shape": "12,4"})
+    assert r.status_code == 200 and r.json()["zones"] == want["zones"]
+    r = client.post("/v1/mesh/distribution", json={"vertices": rows.tolist(), "corners": _CORNERS})
+    assert r.status_code == 422 and r.json()["detail"].startswith('rows of 4 numbers: pass "row_format": "xyzw"')
+    lumpy = y_up + np.outer(np.arange(len(g)) % 3, [0, 1e-3, 0])  # a few mm of height: no coincident corners from z
+    wrong = client.post("/v1/mesh/distribution", json={"vertices": lumpy.tolist(), "corners": _CORNERS}).json()
+    assert wrong["warnings"][0].endswith("did you mean up: y (or -y)?")
+    r = client.post("/v1/mesh/distribution", json={"vertices": _GRID, "corners": _CORNERS, "up": "y", "normal": [0, 1, 0]})
+    assert r.status_code == 422

@@ -49,7 +49,7 @@ def test_2d_vertices_and_normal(client):
     b = client.post("/v1/mesh/distribution", json={"vertices": _GRID, "corners": _CORNERS, "normal": [0, 0, 1]}).json()
     assert a == b
     r = client.post("/v1/mesh/distribution", json={"vertices": v2, "corners": _CORNERS, "normal": [0, 0, 1]})
-    assert r.status_code == 422 and r.json()["detail"] == "a projection normal applies to 3D vertices only"
+    assert r.status_code == 422 and r.json()["detail"] == "'up' and 'normal' apply to 3D points; 2D points are already in the table plane"
 
 
 def test_distance(client):

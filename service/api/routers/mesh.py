@@ -58,7 +58,7 @@ def vertex_array(vertices: list, dim: int | None, loc: tuple = ("vertices",)) ->
     try:
         v = np.asarray(vertices, dtype=np.float64)
     except ValueError:
-        raise _invalid(loc, "every vertex must have the same number of coordinates (2 or 3)") from None
+        raise _invalid(loc, "every vertex must have the same number of coordinates (2, 3, or 4 with row_format xyzw)") from None
     if dim is not None and v.ndim == 2 and v.shape[1] != dim:
         raise _invalid(loc, f"rows have {v.shape[1]} coordinates but dim={dim}")
     return v.reshape(0, 3) if v.size == 0 else v
@@ -81,11 +81,11 @@ def binary_vertices(body: bytes, media_type: str, headers) -> np.ndarray:
     try:
         n, d = (int(x) for x in (shape or "").split(","))
     except ValueError:
-        raise _invalid(("x-shape",), "an application/octet-stream body needs the header X-Shape: N,2 or N,3", where="header") from None
+        raise _invalid(("x-shape",), "an application/octet-stream body needs the header X-Shape: N,2 or N,3 (N,4 with row_format=xyzw)", where="header") from None
     size = np.dtype(dtype).itemsize
-    if n < 0 or d not in (2, 3) or len(body) != n * d * size:
+    if n < 0 or d not in (2, 3, 4) or len(body) != n * d * size:
         raise _invalid(
-            ("x-shape",), f"X-Shape {shape} with {dtype} needs {max(n, 0) * d * size} bytes (d = 2 or 3); the body has {len(body)}",
+            ("x-shape",), f"X-Shape {shape} with {dtype} needs {max(n, 0) * d * size} bytes (d = 2, 3 or 4); the body has {len(body)}",
             where="header",
         )
     return np.frombuffer(body, dtype="<f8" if dtype == "float64" else "<f4").reshape(n, d).astype(np.float64)
@@ -261,6 +261,8 @@ _FILE_FIELDS = {
     "m": {"type": "integer", "default": 5},
     "tolerance": {"type": "number", "default": 1e-5},
     "normal": {"type": "string", "description": "a,b,c"},
+    "up": {"type": "string", "enum": ["z", "y", "x", "-z", "-y", "-x"]},
+    "row_format": {"type": "string", "enum": ["xy", "xyz", "xyzw"]},
 }
 _FILE_BODY = {
     "requestBody": {

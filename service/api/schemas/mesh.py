@@ -12,7 +12,7 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, Field
 
 from ...core.mesh import DEFAULT_TOLERANCE
-from .common import Normal, Strict, StrictInt
+from .common import InPlane, Strict, StrictInt
 
 __all__ = [
     "FiniteFloat",
@@ -27,10 +27,13 @@ __all__ = [
 ]
 
 FiniteFloat = Annotated[float, Field(strict=True, allow_inf_nan=False)]
-_Row = Annotated[list[FiniteFloat], Field(min_length=2, max_length=3)]
+_Row = Annotated[list[FiniteFloat], Field(min_length=2, max_length=4)]
 MeshVertices = Annotated[
     list[_Row] | list[FiniteFloat],
-    Field(description="(N, 2) or (N, 3) vertex positions as rows, or flat (then `dim` gives the row length); 0-based indices"),
+    Field(
+        description="(N, 2) or (N, 3) vertex positions as rows ((N, 4) with `row_format` xyzw), or flat "
+        "(then `dim` gives the row length); 0-based indices"
+    ),
 ]
 MeshCorners = Annotated[
     Annotated[list[StrictInt], Field(min_length=4, max_length=4)] | Literal["auto"],
@@ -57,16 +60,15 @@ MeshTolerance = Annotated[
 ]
 
 
-class MeshParams(Strict):
+class MeshParams(InPlane):
     kind: str = Field(default="sn", max_length=64, description="a state kind of n = m: sn, sigma, cyclic, gamma_mn_4, gamma_nm_4")
     m: StrictInt = Field(default=5, description="subset size: the 4 corners and m - 4 vertices")
-    normal: Normal | None = None
     tolerance: MeshTolerance = DEFAULT_TOLERANCE
 
 
 class MeshBody(Strict):
     vertices: MeshVertices
-    dim: Literal[2, 3] | None = Field(default=None, description="row length of a flat `vertices` list")
+    dim: Literal[2, 3, 4] | None = Field(default=None, description="row length of a flat `vertices` list")
     corners: MeshCorners
     faces: MeshFaces | None = None
 
