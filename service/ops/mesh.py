@@ -10,7 +10,6 @@ from ..core.errors import ClothstrataError, CoincidentPoints, InvalidInput
 from ..core.mesh import (
     DEFAULT_TOLERANCE,
     M as MESH_M,
-    MeshDistribution,
     bin_zones,
     absolute_tolerance,
     check_corners,
@@ -20,18 +19,29 @@ from ..core.mesh import (
     zone_table,
 )
 from ..core.frames import plane_warnings, rows_to_points
+from ..core.mesh_subsets import enumerate_subsets, n_subsets, sample_subsets, subset_codes, wilson_interval
 from ..core.mesh_topology import auto_corners
 from ..core.orientation import coincident_pairs
+from ..core.relabel import sn_label_search
+from ..core.signs import decode_many
 from ..io.meshes import MeshData, read_mesh
-from .base import PayloadTooLarge, ServiceBase
+from .base import NotStored, PayloadTooLarge, ServiceBase
 
 __all__ = ["MeshOps", "MESH_MS"]
 
 #: the subset sizes of the mesh routes: the 4 corners and 1, 2 or 3 vertices
-MESH_MS = (5,)
+MESH_MS = (5, 6, 7)
 
 
 class MeshOps(ServiceBase):
+    #: at most this many subsets are evaluated exactly (m = 6: 2000 free vertices; m = 7: 230)
+    exact_subsets_budget = 2_000_000
+    #: subsets drawn when sampling and none are asked for; the most that may be asked
+    default_samples = 100_000
+    max_samples = 2_000_000
+    #: subsets evaluated per block of the exact enumeration
+    subset_chunk = 250_000
+
     def _mesh_points(self, vertices, normal, up=None, row_format=None) -> tuple[np.ndarray, list[str]]:
         """(table coordinates (N, 2), plane warnings) of the vertices seen from above."""
         v = vertices if isinstance(vertices, np.ndarray) else np.asarray(vertices, dtype=np.float64)
@@ -81,13 +91,18 @@ class MeshOps(ServiceBase):
         return c, []
 
     def _mesh(
-        self, vertices, corners, kind: str, m: int, normal, tolerance, faces=None, up=None, row_format=None
-    ) -> tuple[MeshDistribution, dict]:
+        self, vertices, corners, kind: str, m: int, normal, tolerance, faces=None, up=None, row_format=None,
+        method: str = "auto", samples: int | None = None, seed: int = 0,
+    ) -> dict:
+        """The distribution as arrays: ``labels`` (K,) codes of n = m, ``counts`` (K,), and the rest."""
         if isinstance(m, bool) or m not in MESH_MS:
             raise InvalidInput(
                 f"m must be one of {', '.join(map(str, MESH_MS))} (the 4 corners and m - 4 vertices); got m={m!r}"
             )
-        atlas = self._kind(MESH_M, kind)
+        if method not in ("auto", "exact", "sampled"):
+            raise InvalidInput(f"method is 'auto', 'exact' or 'sampled'; got {method!r}")
+        if m == MESH_M:
+            self._kind(MESH_M, kind)
         md = self._mesh_data(vertices, faces)
         points, warnings = self._mesh_points(md.vertices, normal, up, row_format)
         c, more = self._corners(md, corners, points.shape[0])
@@ -100,15 +115,120 @@ class MeshOps(ServiceBase):
             )
         atol = absolute_tolerance(points, tolerance)
         vs = vertex_signs(points, c, atol)
-        labels, table = zone_table(atlas.strat, kind)
-        d = bin_zones(vs, points.shape[0], labels, table)
         if vs.corner_near:
             warnings.append(
                 "three of the 4 corners lie on a line (or within the tolerance of one), so every vertex is on a wall"
                 + ("; the corner indices look 1-based (indices are 0-based)" if int(c.min()) >= 1 else "")
             )
-        extra = {"corners": c.tolist(), "tolerance": float(tolerance), "tolerance_absolute": atol, "warnings": warnings}
-        return d, extra
+        out = {"corners": c.tolist(), "tolerance": float(tolerance), "tolerance_absolute": atol, "warnings": warnings,
+               "n_vertices": int(points.shape[0]), "on_wall": vs.others[vs.near]}
+        if m == MESH_M:
+            labels, table = zone_table(self.atlas(MESH_M).strat, kind)
+            d = bin_zones(vs, points.shape[0], labels, table)
+            out.update(labels=d.labels, counts=d.counts, zones=d.zones, on_wall_count=int(d.on_wall.size),
+                       method="exact", subsets=int(vs.others.size), evaluated=int(vs.others.size))
+            return out
+        out.update(self._subsets(points, vs, kind, m, method, samples, seed))
+        return out
+
+    def _subset_classifier(self, kind: str, m: int):
+        """codes (S,) -> label codes (S,) of n = m; from the store when it holds n = m."""
+        if m in self.atlases:
+            atlas = self._kind(m, kind)
+            if m == 6:
+                labels, table = zone_table(atlas.strat, kind)
+                return lambda codes: labels[table[codes]], labels, None
+            state = np.asarray(atlas.strat.states[kind], dtype=np.int64)
+            codes_all = np.asarray(atlas.strat.codes, dtype=np.int64)
+            return lambda codes: state[np.searchsorted(codes_all, codes)], np.unique(state), None
+        if kind != "sn":
+            raise NotStored(
+                f"kind {kind!r} for m={m} needs the n={m} store; the store holds {self._held()}. Without it "
+                f"only S_{m} labels (kind 'sn') can be computed"
+            )
+        note = (
+            f"no n={m} store: S_{m} labels are computed directly (a pruned search over relabellings); "
+            f"`labels` lists the S_{m} states met, not every state. Other kinds need the n={m} store"
+        )
+        return _sn_labels(m), None, note
+
+    def _subsets(self, points, vs, kind: str, m: int, method: str, samples, seed) -> dict:
+        k = m - 4
+        n_free = int(vs.others.size)
+        total = n_subsets(n_free, k)
+        classify, labels, note = self._subset_classifier(kind, m)
+        budget = self.exact_subsets_budget
+        if method == "auto":
+            method = "exact" if total <= budget else "sampled"
+        if method == "exact" and total > budget:
+            raise InvalidInput(
+                f"m={m} exactly means {total} subsets of {k} of the {n_free} free vertices, over the exact "
+                f"budget of {budget}; use method 'sampled' (with samples, seed)"
+            )
+        if n_free < k:
+            raise InvalidInput(f"m={m} needs at least {k} vertices besides the corners; the mesh has {n_free}")
+        if method == "sampled":
+            samples = self.default_samples if samples is None else samples
+            if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or not 1 <= samples <= self.max_samples:
+                raise InvalidInput(f"samples must be an integer in 1..{self.max_samples}; got {samples!r}")
+            if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+                raise InvalidInput(f"seed must be an integer >= 0; got {seed!r}")
+            chunks = [sample_subsets(n_free, k, int(samples), int(seed))]
+            evaluated = int(samples)
+        else:
+            step = self.subset_chunk
+            chunks = (enumerate_subsets(n_free, k, lo, lo + step) for lo in range(0, total, step))
+            evaluated = total
+        found, wall = [], 0
+        for sub in chunks:
+            codes, near = subset_codes(points, vs, sub)
+            wall += int(near.sum())
+            found.append(classify(codes[~near]))
+        got = np.concatenate(found) if found else np.zeros(0, dtype=np.int64)
+        if labels is None:
+            labels = np.unique(got)
+        counts = np.bincount(np.searchsorted(labels, got), minlength=labels.size).astype(np.int64)
+        binned = int(counts.sum())
+        return {
+            "labels": labels, "counts": counts, "zones": None, "on_wall_count": wall, "method": method,
+            "subsets": total, "evaluated": evaluated, "samples": evaluated if method == "sampled" else None,
+            "seed": int(seed) if method == "sampled" else None, "note": note,
+            "intervals": wilson_interval(counts, binned) if method == "sampled" else None,
+        }
+
+    def _answer(self, kind: str, m: int, r: dict) -> dict:
+        names = [self._signs(c, m) for c in np.asarray(r["labels"]).tolist()]
+        counts = np.asarray(r["counts"])
+        total = int(counts.sum())
+        hist = counts / total if total else np.zeros(counts.size)
+        out = {
+            "kind": kind,
+            "m": m,
+            "n_vertices": r["n_vertices"],
+            "corners": r["corners"],
+            "method": r["method"],
+            "subsets": r["subsets"],
+            "evaluated": r["evaluated"],
+            "binned": total,
+            "labels": names,
+            "counts": counts.tolist(),
+            "histogram": hist.tolist(),
+            "zones": None,
+            "on_wall": np.asarray(r["on_wall"]).tolist(),
+            "on_wall_count": r["on_wall_count"],
+            "tolerance": r["tolerance"],
+            "tolerance_absolute": r["tolerance_absolute"],
+            "warnings": r["warnings"],
+        }
+        if r.get("zones") is not None:
+            out["zones"] = np.array(names + [None], dtype=object)[r["zones"]].tolist()
+        if r.get("intervals") is not None:
+            out["intervals"] = np.asarray(r["intervals"]).tolist()
+        if r["method"] == "sampled":
+            out["samples"], out["seed"] = r["samples"], r["seed"]
+        if r.get("note"):
+            out["note"] = r["note"]
+        return out
 
     def mesh_distribution(
         self,
@@ -121,8 +241,16 @@ class MeshOps(ServiceBase):
         faces=None,
         up=None,
         row_format=None,
+        method: str = "auto",
+        samples: int | None = None,
+        seed: int = 0,
     ) -> dict:
-        """Zones and the state histogram of a mesh's vertices (corners p1..p4, vertex p5).
+        """The distribution of a mesh over the states of ``kind`` for subsets of m points.
+
+        m = 5: each non-corner vertex's zone (corners p1..p4, the vertex p5). m = 6, 7: every
+        subset of m - 4 non-corner vertices (p5.. in ascending index), exactly when there are at
+        most ``exact_subsets_budget`` of them (``method="auto"``), else ``samples`` sampled
+        with ``seed`` and a 95 % Wilson interval per state (``intervals``).
 
         ``vertices`` is an (N, 2|3) array, or a mesh to read: a path (OBJ, PLY, STL, OFF, GLB,
         NPZ, NPY), a ``trimesh.Trimesh``, a mapping of arrays (see :mod:`service.io.meshes`).
@@ -131,22 +259,8 @@ class MeshOps(ServiceBase):
         diagonal of the projected vertices (see :mod:`service.core.mesh`); a vertex within it
         of a wall is listed in ``on_wall``.
         """
-        d, extra = self._mesh(vertices, corners, kind, m, normal, tolerance, faces, up, row_format)
-        names = [self._signs(c, MESH_M) for c in d.labels.tolist()]
-        lookup = np.array(names + [None], dtype=object)
-        return {
-            "kind": kind,
-            "m": m,
-            "n_vertices": int(d.zones.size),
-            "binned": d.binned,
-            "labels": names,
-            "counts": d.counts.tolist(),
-            "histogram": d.histogram.tolist(),
-            "zones": lookup[d.zones].tolist(),
-            "on_wall": d.on_wall.tolist(),
-            "on_wall_count": int(d.on_wall.size),
-            **extra,
-        }
+        r = self._mesh(vertices, corners, kind, m, normal, tolerance, faces, up, row_format, method, samples, seed)
+        return self._answer(kind, m, r)
 
     def mesh_distance(
         self,
@@ -157,6 +271,9 @@ class MeshOps(ServiceBase):
         tolerance: float = DEFAULT_TOLERANCE,
         up=None,
         row_format=None,
+        method: str = "auto",
+        samples: int | None = None,
+        seed: int = 0,
     ) -> dict:
         """Euclidean distances between the normalised histograms of several meshes (Fig 13)."""
         if not meshes:
@@ -167,24 +284,56 @@ class MeshOps(ServiceBase):
         total = sum(len(md.vertices) for md in datas)
         if total > self.limits.max_vertices:
             raise PayloadTooLarge(f"at most {self.limits.max_vertices} vertices in all; got {total}")
-        dists, warnings = [], []
+        results, warnings = [], []
         for i, (mesh, md) in enumerate(zip(meshes, datas)):
             try:
-                d, extra = self._mesh(md, mesh.get("corners"), kind, m, normal, tolerance, None, up, row_format)
+                r = self._mesh(md, mesh.get("corners"), kind, m, normal, tolerance, None, up, row_format, method, samples, seed)
             except ClothstrataError as exc:
                 exc.args = (f"meshes[{i}]: {exc.args[0]}",) + exc.args[1:]
                 raise
-            dists.append(d)
-            warnings += [f"meshes[{i}]: {w}" for w in extra["warnings"]]
-        hist = np.stack([d.histogram for d in dists])
-        return {
+            results.append(r)
+            warnings += [f"meshes[{i}]: {w}" for w in r["warnings"]]
+        labels = np.unique(np.concatenate([np.asarray(r["labels"], dtype=np.int64) for r in results]))
+        hist = np.zeros((len(results), labels.size))
+        for row, r in zip(hist, results):
+            counts = np.asarray(r["counts"], dtype=np.float64)
+            if counts.sum():
+                row[np.searchsorted(labels, np.asarray(r["labels"], dtype=np.int64))] = counts / counts.sum()
+        out = {
             "kind": kind,
             "m": m,
-            "labels": [self._signs(c, MESH_M) for c in dists[0].labels.tolist()],
+            "labels": [self._signs(c, m) for c in labels.tolist()],
             "histograms": hist.tolist(),
-            "binned": [d.binned for d in dists],
-            "on_wall": [int(d.on_wall.size) for d in dists],
+            "binned": [int(np.sum(r["counts"])) for r in results],
+            "on_wall": [int(r["on_wall_count"]) for r in results],
+            "methods": [r["method"] for r in results],
             "distances": distance_matrix(hist).tolist(),
             "tolerance": float(tolerance),
             "warnings": warnings,
         }
+        notes = {r.get("note") for r in results} - {None}
+        if notes:
+            out["note"] = notes.pop()
+        return out
+
+
+_SN_CACHE: dict[tuple[int, int], int] = {}
+_SN_CACHE_MAX = 1 << 20
+
+
+def _sn_labels(m: int):
+    """codes (S,) of m points -> S_m label codes, through a bounded cache of labels met."""
+
+    def classify(codes: np.ndarray) -> np.ndarray:
+        uniq, inverse = np.unique(codes, return_inverse=True)
+        known = np.array([_SN_CACHE.get((m, int(c)), -1) for c in uniq.tolist()], dtype=np.int64)
+        todo = known < 0
+        if todo.any():
+            fresh = sn_label_search(decode_many(uniq[todo], m), m)
+            known[todo] = fresh
+            if len(_SN_CACHE) + fresh.size > _SN_CACHE_MAX:
+                _SN_CACHE.clear()
+            _SN_CACHE.update(((m, int(c)), int(v)) for c, v in zip(uniq[todo].tolist(), fresh.tolist()))
+        return known[inverse.reshape(-1)]
+
+    return classify

@@ -21,6 +21,9 @@ def test_flat_grid_exact_body(client):
         "m": 5,
         "n_vertices": 12,
         "corners": [0, 3, 11, 8],
+        "method": "exact",
+        "subsets": 8,
+        "evaluated": 8,
         "binned": 2,
         "labels": SN5,
         "counts": [0, 2, 0],
@@ -31,6 +34,10 @@ def test_flat_grid_exact_body(client):
         "tolerance": 1e-05,
         "tolerance_absolute": pytest.approx(1e-5 * np.hypot(0.6, 0.4)),
         "warnings": [],
+        "intervals": None,
+        "samples": None,
+        "seed": None,
+        "note": None,
     }
 
 

@@ -62,8 +62,13 @@ MeshTolerance = Annotated[
 
 class MeshParams(InPlane):
     kind: str = Field(default="sn", max_length=64, description="a state kind of n = m: sn, sigma, cyclic, gamma_mn_4, gamma_nm_4")
-    m: StrictInt = Field(default=5, description="subset size: the 4 corners and m - 4 vertices")
+    m: StrictInt = Field(default=5, description="subset size: the 4 corners and m - 4 vertices (5, 6 or 7)")
     tolerance: MeshTolerance = DEFAULT_TOLERANCE
+    method: Literal["auto", "exact", "sampled"] = Field(
+        default="auto", description="m > 5: every subset (exact), or `samples` random ones; auto: exact within the budget (2,000,000 subsets)"
+    )
+    samples: StrictInt | None = Field(default=None, description="subsets drawn when sampling (default 100,000)")
+    seed: StrictInt = Field(default=0, ge=0, description="seed of the sampling: the same seed draws the same subsets")
 
 
 class MeshBody(Strict):
@@ -82,13 +87,20 @@ class MeshDistribution(BaseModel):
     m: int
     n_vertices: int
     corners: list[int] = Field(description="the corner indices used, p1..p4 (those found when `auto`)")
-    binned: int = Field(description="vertices given a zone")
+    method: Literal["exact", "sampled"]
+    subsets: int = Field(description="how many subsets of m - 4 free vertices the mesh has (m = 5: the free vertices)")
+    evaluated: int = Field(description="how many were looked at (all of them when exact)")
+    binned: int = Field(description="subsets (m = 5: vertices) given a state")
     labels: list[str] = Field(description="every state of the kind, ascending")
     counts: list[int]
     histogram: list[float] = Field(description="counts / binned (zeros when nothing is binned)")
-    zones: list[str | None] = Field(description="per vertex: its state label; null for corners and wall vertices")
-    on_wall: list[int] = Field(description="vertices on a wall (collinear with two corners) or within the tolerance of one")
-    on_wall_count: int = Field(description="len(on_wall)")
+    zones: list[str | None] | None = Field(description="m = 5, per vertex: its state label; null for corners and wall vertices (null for m > 5)")
+    on_wall: list[int] = Field(description="vertices on a wall with the corners (collinear with two), or within the tolerance of one")
+    on_wall_count: int = Field(description="m = 5: len(on_wall); m > 5: evaluated subsets on a wall (not binned)")
+    intervals: list[list[float]] | None = Field(default=None, description="sampled: a 95 % Wilson interval of each histogram entry")
+    samples: int | None = None
+    seed: int | None = None
+    note: str | None = None
     tolerance: float = Field(description="the relative tolerance applied")
     tolerance_absolute: float = Field(description="the tolerance in the input's units (relative x bounding-box diagonal)")
     warnings: list[str] = Field(default_factory=list)
@@ -104,7 +116,9 @@ class MeshDistance(BaseModel):
     labels: list[str]
     histograms: list[list[float]]
     binned: list[int]
-    on_wall: list[int] = Field(description="per mesh: how many vertices were on a wall")
+    on_wall: list[int] = Field(description="per mesh: how many vertices (m > 5: subsets) were on a wall")
+    methods: list[str]
     distances: list[list[float]] = Field(description="Euclidean distances between the histograms")
     tolerance: float
     warnings: list[str] = Field(default_factory=list)
+    note: str | None = None
