@@ -9,17 +9,18 @@ from __future__ import annotations
 
 from contextlib import asynccontextmanager
 
-from fastapi import FastAPI
+from fastapi import Depends, FastAPI
 from fastapi.concurrency import run_in_threadpool
-from fastapi.openapi.utils import get_openapi
 
 from .. import __version__
 from ..ops import Service
 from .deps import StoreState
 from .docs import install_docs
-from .problems import PROBLEM_JSON, BodyLimit, Problem, install_handlers
+from .openapi import openapi_schema, operation_id
+from .problems import BodyLimit, install_handlers
 from .routers import classify, meta, mesh, states, strata, transitions
 from .settings import Settings
+from .validation import reject_duplicates
 
 __all__ = ["create_app"]
 
@@ -65,6 +66,8 @@ def create_app(settings: Settings | None = None, service: Service | None = None)
         docs_url=None,
         redoc_url=None,
         lifespan=lifespan,
+        generate_unique_id_function=operation_id,
+        dependencies=[Depends(reject_duplicates)],
     )
     app.state.settings = settings
     app.state.store = store
@@ -73,32 +76,5 @@ def create_app(settings: Settings | None = None, service: Service | None = None)
     for module in (classify, strata, transitions, states, mesh, meta):
         app.include_router(module.router)
     app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)
-    app.openapi = lambda: _openapi(app)
+    app.openapi = lambda: openapi_schema(app)
     return app
-
-
-def _openapi(app: FastAPI) -> dict:
-    """The schema, with every error response as ``application/problem+json`` of ``Problem``."""
-    if app.openapi_schema:
-        return app.openapi_schema
-    schema = get_openapi(
-        title=app.title,
-        version=app.version,
-        description=app.description,
-        routes=app.routes,
-        tags=app.openapi_tags,
-    )
-    components = schema.setdefault("components", {}).setdefault("schemas", {})
-    components["Problem"] = Problem.model_json_schema(ref_template="#/components/schemas/{model}")
-    ref = {"$ref": "#/components/schemas/Problem"}
-    for path in schema.get("paths", {}).values():
-        for op in path.values():
-            for status, resp in op.get("responses", {}).items():
-                if status.isdigit() and int(status) >= 400:
-                    resp["content"] = {PROBLEM_JSON: {"schema": ref}}
-                    if status == "422":
-                        resp["description"] = "The request does not match the schema, or its values cannot be used"
-    for unused in ("HTTPValidationError", "ValidationError"):
-        components.pop(unused, None)
-    app.openapi_schema = schema
-    return schema

@@ -30,6 +30,7 @@ __all__ = [
     "problem_response",
     "install_handlers",
     "responses",
+    "STATUS_TEXT",
     "BodyLimit",
 ]
 
@@ -61,6 +62,21 @@ PROBLEMS = {
             "A field is missing, has the wrong type (booleans are not numbers, strings are not "
             "numbers), is not finite (NaN, Infinity) or has the wrong shape. `errors` lists each "
             "failure with its location.",
+        ),
+        ProblemType(
+            "unsupported-media-type",
+            415,
+            "Body is not JSON",
+            "The body was sent without `Content-Type: application/json` (curl -d sends "
+            "application/x-www-form-urlencoded): send it as JSON with that header.",
+        ),
+        ProblemType(
+            "duplicate-key",
+            422,
+            "Duplicated key",
+            "A key appears twice in one JSON object, or a query parameter is repeated (`?n=4&n=6`): "
+            "which value was meant is ambiguous, so neither is taken. `key` names it, `in` says "
+            "where (`body` with its `path`, or `query`).",
         ),
         ProblemType("invalid-input", 422, "Invalid input", "The request is well-formed but its values cannot be used; `detail` says why."),
         ProblemType(
@@ -172,14 +188,6 @@ def from_exception(exc: Exception) -> ProblemError:
     raise TypeError(exc)
 
 
-def _clean_errors(errors) -> list[dict]:
-    out = []
-    for e in errors:
-        out.append({"loc": [x if isinstance(x, (str, int)) else str(x) for x in e.get("loc", ())],
-                    "msg": str(e.get("msg", "")).removeprefix("Value error, "), "type": str(e.get("type", ""))})
-    return out
-
-
 def install_handlers(app: FastAPI) -> None:
     """Map every exception the app can meet to a problem response."""
 
@@ -196,13 +204,9 @@ def install_handlers(app: FastAPI) -> None:
 
     @app.exception_handler(RequestValidationError)
     async def _validation(request: Request, exc: RequestValidationError):
-        errors = _clean_errors(exc.errors())
-        if any(e["type"] == "json_invalid" for e in errors):
-            return problem_response(request, "malformed-json", "the body is not valid JSON", errors=errors)
-        first = errors[0] if errors else {"loc": [], "msg": "invalid request"}
-        where = ".".join(str(x) for x in first["loc"])
-        more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
-        return problem_response(request, "invalid-request", f"{where}: {first['msg']}{more}", errors=errors)
+        from .validation import validation_problem  # the 422 formatting lives there
+
+        return validation_problem(request, exc)
 
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException):
@@ -224,13 +228,32 @@ def install_handlers(app: FastAPI) -> None:
         return problem_response(request, "internal-error", f"{type(exc).__name__}: the server logged it")
 
 
-def responses(*statuses: int) -> dict:
-    """The ``responses=`` of a route: each status documented as a problem."""
+# what each status means on a route, naming its problem types (a route adds its own cases)
+STATUS_TEXT = {
+    400: "Malformed JSON (`malformed-json`): the body does not parse; `detail` gives the position",
+    401: "Missing or wrong API key",
+    404: "Not found (`not-found`): no such resource, or the store does not hold this n",
+    413: "Payload too large (`payload-too-large`): over a limit listed in /v1/meta `limits`",
+    415: "Body is not JSON (`unsupported-media-type`): send it with `Content-Type: application/json`",
+    422: (
+        "The request does not match the schema (`invalid-request`, each failure in `errors`), "
+        "repeats a key or query parameter (`duplicate-key`), or its values cannot be used (`invalid-input`)"
+    ),
+    503: "Store unavailable (`store-unavailable`): `reason` says why; the server retries, try again later",
+    504: "The request took longer than its deadline",
+}
+
+
+def responses(*statuses: int, notes: dict[int, str] | None = None) -> dict:
+    """The ``responses=`` of a route: each status documented as a problem, described by
+    :data:`STATUS_TEXT` and, where given, the route's own ``notes`` for it (appended)."""
     out = {}
     for status in statuses:
-        slugs = [p.slug for p in PROBLEMS.values() if p.status == status or (status == 422 and p.slug == "not-realisable")]
+        text = STATUS_TEXT.get(status) or "; ".join(p.title for p in PROBLEMS.values() if p.status == status) or "problem"
+        if notes and status in notes:
+            text = f"{text}. {notes[status]}"
         out[status] = {
-            "description": "; ".join(PROBLEMS[s].title for s in slugs) or "problem",
+            "description": text,
             "content": {PROBLEM_JSON: {"schema": {"$ref": "#/components/schemas/Problem"}}},
         }
     return out

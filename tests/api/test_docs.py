@@ -84,3 +84,36 @@ def test_every_example_runs(client):
         assert 200 <= r.status_code < 300, (method, url, query, body, r.text)
         ran += 1
     assert ran >= 25
+
+
+def test_operation_ids_are_clean(client):
+    schema = client.get("/openapi.json").json()
+    ids = {(method, path): op["operationId"] for path, method, op in _operations(schema)}
+    assert {
+        ("post", "/v1/classify"): "classify",
+        ("get", "/v1/strata/{signs}"): "get_stratum",
+        ("get", "/v1/strata/{signs}/neighbors"): "get_neighbors",
+        ("post", "/v1/transitions/shortest"): "shortest_transition",
+        ("get", "/v1/states"): "list_states",
+        ("get", "/v1/states/graph"): "state_graph",
+        ("post", "/v1/mesh/distribution"): "mesh_distribution",
+        ("post", "/v1/mesh/distance"): "mesh_distance",
+        ("get", "/v1/meta"): "meta",
+        ("get", "/livez"): "livez",
+        ("get", "/readyz"): "readyz",
+    }.items() <= ids.items()
+    # every route, also those added later, gets a unique identifier-like id
+    assert len(set(ids.values())) == len(ids)
+    assert all(re.fullmatch(r"[a-z][a-z0-9_]*", i) for i in ids.values()), ids
+
+
+def test_no_503_is_labelled_docs_unavailable(client):
+    schema = client.get("/openapi.json").json()
+    for path, method, op in _operations(schema):
+        for status, resp in op["responses"].items():
+            assert "Docs unavailable" not in resp["description"], (path, status)
+        if "requestBody" in op:
+            assert {"400", "415", "422"} <= set(op["responses"]), path
+    assert schema["paths"]["/v1/meta"]["get"]["responses"]["503"]["description"] == (
+        "Store unavailable (`store-unavailable`): `reason` says why; the server retries, try again later"
+    )

@@ -72,7 +72,7 @@ def test_graph_loads_in_networkx(client):
         ({"n": 4, "kind": "gamma_mn_4"}, 422, "invalid-input", "unknown state kind 'gamma_mn_4' for n=4; kinds: sn, sigma, cyclic"),
         ({"n": 2}, 422, "invalid-request", None),
         ({"n": "five"}, 422, "invalid-request", None),
-        ({}, 422, "invalid-request", "query.n: Field required"),
+        ({}, 422, "invalid-request", "query.n: the query parameter `n` is required"),
     ],
 )
 def test_errors(client, params, status, slug, detail):

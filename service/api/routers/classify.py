@@ -40,7 +40,13 @@ router = APIRouter(prefix="/v1", tags=["classify"])
         "`configurations` classifies a batch (answer: `results`). Coincident points: 422 naming them. "
         "Limits: points per configuration and configurations per batch, see /v1/meta (413 beyond)."
     ),
-    responses=responses(400, 413, 422, 503),
+    responses=responses(
+        400, 413, 415, 422, 503,
+        notes={
+            413: "More points per configuration or configurations per batch than allowed",
+            422: "Also `coincident-points` (two points coincide: `pairs` names them) and fewer than 3 points",
+        },
+    ),
 )
 def classify(svc: ServiceDep, body: Annotated[ClassifyRequest, Body(openapi_examples=CLASSIFY)]):
     frame = {"up": body.up, "row_format": body.row_format}

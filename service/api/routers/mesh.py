@@ -44,7 +44,9 @@ def parse_json(model: type[BaseModel], body: bytes) -> Any:
         return model.model_validate_json(body or b"null")
     except ValidationError as exc:
         errors = [{**e, "loc": ("body", *e["loc"])} for e in exc.errors(include_url=False, include_input=False)]
-        raise RequestValidationError(errors) from None
+        error = RequestValidationError(errors)
+        error.body_model = model  # names the fields for "did you mean" (service.api.validation)
+        raise error from None
 
 
 def vertex_array(vertices: list, dim: int | None, loc: tuple = ("vertices",)) -> np.ndarray:
@@ -218,10 +220,16 @@ def _distribution(svc, body: bytes, media_type: str, headers, request: Request):
         "`X-Dtype: float32`) or `application/x-npy`, with the other fields as query parameters "
         "(`?corners=0,36,628,592&kind=sn`). Limit: vertices per request, see /v1/meta (413 beyond)."
     ),
-    responses=responses(400, 413, 422, 503),
+    responses=responses(
+        400, 413, 415, 422, 503,
+        notes={
+            413: "More vertices (or meshes) than allowed",
+            422: "Also corner indices that repeat or are out of range, and a `kind` or `m` the store cannot answer (`invalid-input`)",
+        },
+    ),
     openapi_extra=_DISTRIBUTION_BODY,
 )
-async def distribution(request: Request, svc: ServiceDep):
+async def mesh_distribution(request: Request, svc: ServiceDep):
     body = await request.body()
     media_type = request.headers.get("content-type", "application/json").split(";")[0].strip().lower()
     return await run_in_threadpool(_distribution, svc, body, media_type, request.headers, request)
@@ -247,10 +255,16 @@ def _distance(svc, body: bytes):
         "distance matrix between them (Fig 13). All meshes share `kind`, `m`, `normal` and "
         "`tolerance`; the vertex limit applies to all meshes together."
     ),
-    responses=responses(400, 413, 422, 503),
+    responses=responses(
+        400, 413, 415, 422, 503,
+        notes={
+            413: "More vertices (or meshes) than allowed",
+            422: "Also corner indices that repeat or are out of range, and a `kind` or `m` the store cannot answer (`invalid-input`)",
+        },
+    ),
     openapi_extra=_DISTANCE_BODY,
 )
-async def distance(request: Request, svc: ServiceDep):
+async def mesh_distance(request: Request, svc: ServiceDep):
     body = await request.body()
     return await run_in_threadpool(_distance, svc, body)
 

@@ -35,7 +35,7 @@ KindQuery = Annotated[
         "whether two adjacent strata share it (a self-loop), and its degree in the state graph. "
         "An n the store does not hold is 404; an unknown kind is 422."
     ),
-    responses=responses(404, 422, 503),
+    responses=responses(404, 422, 503, notes={422: "An unknown `kind` for this n is `invalid-input`"}),
 )
 def list_states(svc: ServiceDep, n: NQuery, kind: KindQuery = "sn"):
     return reply_once(svc, (n, kind), StatesList, lambda: svc.states(n, kind))
@@ -50,7 +50,7 @@ def list_states(svc: ServiceDep, n: NQuery, kind: KindQuery = "sn"):
         "with their `size` and `self_loop`, links carry `weight`, the number of stratum "
         "adjacencies between the two states; self-loops are included."
     ),
-    responses=responses(404, 422, 503),
+    responses=responses(404, 422, 503, notes={422: "An unknown `kind` for this n is `invalid-input`"}),
 )
 def state_graph(svc: ServiceDep, n: NQuery, kind: KindQuery = "sn"):
     return reply_once(svc, (n, kind), StateGraph, lambda: svc.state_graph(n, kind))

@@ -46,7 +46,13 @@ def _lookup(call, signs: str):
         "vector that no configuration has is 404 naming the 4 or 5 points (`subset`) that make it "
         "impossible; an n the store does not hold is 404."
     ),
-    responses=responses(404, 422, 503),
+    responses=responses(
+        404, 422, 503,
+        notes={
+            404: "Also `not-realisable`: a well-formed sign vector no configuration has (`subset`, `relation`)",
+            422: "A malformed sign vector (other characters, or a length that is no C(n,3)) is `invalid-signs`",
+        },
+    ),
 )
 def get_stratum(svc: ServiceDep, signs: SignsPath):
     return reply(Stratum, _lookup(svc.stratum, signs))
@@ -62,7 +68,13 @@ def get_stratum(svc: ServiceDep, signs: SignsPath):
         "and the wall witness: an integer configuration with exactly that triple collinear and "
         "every other sign as in both strata. Errors as for the stratum."
     ),
-    responses=responses(404, 422, 503),
+    responses=responses(
+        404, 422, 503,
+        notes={
+            404: "Also `not-realisable`: a well-formed sign vector no configuration has (`subset`, `relation`)",
+            422: "A malformed sign vector (other characters, or a length that is no C(n,3)) is `invalid-signs`",
+        },
+    ),
 )
 def get_neighbors(svc: ServiceDep, signs: SignsPath):
     return reply(Neighbors, _lookup(svc.neighbors, signs))

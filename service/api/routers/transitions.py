@@ -36,9 +36,17 @@ router = APIRouter(prefix="/v1/transitions", tags=["transitions"])
         "any wall crossing out of convex position puts a point inside the hull of the others. "
         "When no path exists the answer is a 422 `no-path` problem whose `reason` says why."
     ),
-    responses=responses(400, 404, 413, 422, 503),
+    responses=responses(
+        400, 404, 413, 415, 422, 503,
+        notes={
+            422: (
+                "Also `no-path` (no allowed sequence of crossings joins source and target: `reason`), "
+                "`invalid-signs` and `not-realisable` for a bad sign vector, `coincident-points`"
+            ),
+        },
+    ),
 )
-def shortest(svc: ServiceDep, body: Annotated[TransitionRequest, Body(openapi_examples=TRANSITIONS)]):
+def shortest_transition(svc: ServiceDep, body: Annotated[TransitionRequest, Body(openapi_examples=TRANSITIONS)]):
     result = svc.shortest(
         body.source.model_dump(exclude_none=True),
         body.target.model_dump(exclude_none=True),

@@ -27,21 +27,60 @@ __all__ = [
     "InPlane",
     "same_dim",
     "check_rows",
+    "finite_number",
+    "POINT_SHAPE",
+    "XYZW_HINT",
 ]
 
 _EXACT_INT = 2**53
 
 
-def _coord(v: Any) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise ValueError("a coordinate is a number (not a boolean or a string)")
-    if isinstance(v, int):
-        if abs(v) > _EXACT_INT:
-            raise ValueError("an integer coordinate must have |x| <= 2**53 to be represented exactly")
-        return float(v)
-    if not math.isfinite(v):
-        raise ValueError("a coordinate must be finite (no NaN or infinity)")
+def finite_number(noun: str, article: bool = True):
+    """The validator of a finite number called ``noun`` in its messages (each numeric field has
+    its own: a bad `tolerance` is not called a coordinate)."""
+    what = (("an " if noun[0] in "aeiou" else "a ") + noun) if article else noun
+
+    def check(v: Any) -> float:
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ValueError(f"{what} is a number (not a boolean or a string)")
+        if isinstance(v, int):
+            if abs(v) > _EXACT_INT:
+                raise ValueError(f"an integer {noun} must have |x| <= 2**53 to be represented exactly")
+            return float(v)
+        if not math.isfinite(v):
+            raise ValueError(f"{what} must be finite (no NaN or infinity)")
+        return v
+
+    return check
+
+
+_coord = finite_number("coordinate")
+
+POINT_SHAPE = "a point is [x, y] or [x, y, z]"
+XYZW_HINT = 'for rows of 4 numbers (x, y, z, w: SoftGym particles) pass "row_format": "xyzw"'
+
+
+def _point(v: Any) -> Any:
+    """A point is a list of 2 or 3 numbers: say so for an object, a scalar or another length."""
+    if isinstance(v, dict):
+        raise ValueError(f'{POINT_SHAPE}, not an object: write {{"x": 1, "y": 2}} as [1, 2]')
+    if not isinstance(v, (list, tuple)):
+        kind = "null" if v is None else "a boolean" if isinstance(v, bool) else "a string" if isinstance(v, str) else "a number"
+        raise ValueError(f"{POINT_SHAPE}; got {kind}")
+    if len(v) == 4:
+        raise ValueError(f"{POINT_SHAPE}; {XYZW_HINT}")
+    if len(v) not in (2, 3):
+        raise ValueError(f"{POINT_SHAPE}; got {len(v)} number{'s' if len(v) != 1 else ''}")
     return v
+
+
+def _row(v: Any) -> Any:
+    """A row is a point, or [x, y, z, w] (checked against `row_format` by :func:`check_rows`)."""
+    if isinstance(v, (list, tuple)) and len(v) == 4:
+        return v
+    if isinstance(v, (list, tuple)) and len(v) not in (2, 3):
+        raise ValueError(f'{POINT_SHAPE} (or [x, y, z, w] with "row_format": "xyzw"); got {len(v)} number{"s" if len(v) != 1 else ""}')
+    return _point(v)
 
 
 def _strict_int(v: Any) -> int:
@@ -52,12 +91,14 @@ def _strict_int(v: Any) -> int:
 
 Coord = Annotated[float, BeforeValidator(_coord)]
 StrictInt = Annotated[int, BeforeValidator(_strict_int)]
-Point = Annotated[list[Coord], Field(min_length=2, max_length=3, description="[x, y] or [x, y, z]")]
+Point = Annotated[
+    list[Coord], Field(min_length=2, max_length=3, description="[x, y] or [x, y, z]"), BeforeValidator(_point)
+]
 Signs = Annotated[
     str, Field(max_length=1140, description="a sign vector: `+`/`-` in the paper's triple order (n <= 20)")
 ]
 Normal = Annotated[
-    list[Coord],
+    list[Annotated[float, BeforeValidator(finite_number("component of `normal`"))]],
     Field(min_length=3, max_length=3, description="normal of the projection plane (3D input; default [0, 0, 1]: the table seen from above)"),
 ]
 Up = Annotated[
@@ -78,10 +119,11 @@ RowFormat = Annotated[
 Row = Annotated[
     list[Coord],
     Field(min_length=2, max_length=4, description="[x, y], [x, y, z], or [x, y, z, w] with `row_format` xyzw"),
+    BeforeValidator(_row),
 ]
 Tolerance = Annotated[
     float,
-    BeforeValidator(_coord),
+    BeforeValidator(finite_number("`tolerance`", article=False)),
     Field(ge=0, description="triples with a point within this distance of the line through the other two count as degenerate"),
 ]
 
