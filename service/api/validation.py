@@ -31,6 +31,7 @@ from fastapi.responses import JSONResponse
 from pydantic import BaseModel
 
 from .problems import ProblemError, problem_response
+from .schemas.common import POINT_SHAPE, XYZW_HINT
 
 __all__ = ["validation_problem", "reject_duplicates", "duplicate_key", "describe", "closest", "MAX_ERRORS", "JSON_HINT"]
 
@@ -132,12 +133,35 @@ def _body_type(request: Request, exc: RequestValidationError) -> Any:
     return getattr(info, "annotation", None) or getattr(field, "type_", None)
 
 
+# pydantic's own wording per error type: only these are rewritten (a route's own message stays)
+_DEFAULT_MSG = {
+    "extra_forbidden": "Extra inputs are not permitted",
+    "missing": "Field required",
+    "model_attributes_type": "Input should be a valid dictionary or object to extract fields from",
+    "dict_type": "Input should be a valid dictionary",
+    "model_type": "Input should be a valid dictionary or instance of",
+    "list_type": "Input should be a valid list",
+    "tuple_type": "Input should be a valid tuple",
+    "string_type": "Input should be a valid string",
+    "too_short": "List should have at least",
+    "too_long": "List should have at most",
+}
+_ROWS = ("points", "vertices")
+
+
 def _message(err: dict, body_type: Any) -> str:
     """The message of one pydantic error, saying what to send instead."""
     kind, loc = err.get("type", ""), tuple(err.get("loc", ()))
     got = f"; got {describe(err['input'])}" if "input" in err else ""
     ctx = err.get("ctx") or {}
     msg = str(err.get("msg", "")).removeprefix("Value error, ")
+    if kind in _DEFAULT_MSG and not msg.startswith(_DEFAULT_MSG[kind]):
+        return msg
+    row = len(loc) >= 2 and isinstance(loc[-1], int) and loc[-2] in _ROWS
+    if row and kind == "too_long" and ctx.get("max_length") == 3 and ctx.get("actual_length") == 4:
+        return f"{POINT_SHAPE}; {XYZW_HINT}"
+    if row and kind in ("list_type", "too_short", "too_long"):
+        return f"{POINT_SHAPE}{got}"
     if kind == "extra_forbidden" and loc:
         names = _fields_at(body_type, loc[1:-1]) if loc[0] == "body" else []
         key = str(loc[-1])
@@ -164,6 +188,47 @@ def _message(err: dict, body_type: Any) -> str:
     if kind == "too_long" and "max_length" in ctx:
         return f"expected at most {ctx['max_length']} items; got {ctx.get('actual_length', '?')}"
     return msg
+
+
+_PYTHON_TAGS = {"str", "int", "float", "bool", "bytes", "none", "list", "dict", "tuple", "set"}
+
+
+def _is_tag(x: Any) -> bool:
+    """A loc element naming a union member (``list[float]``, ``function-after[...]``, ``Model``),
+    not a field: our fields are lowercase identifiers."""
+    return isinstance(x, str) and (any(c in x for c in "[]()") or x[:1].isupper() or x in _PYTHON_TAGS)
+
+
+def _one_branch(errors: list[dict]) -> list[dict]:
+    """For a value that matched no member of a union, pydantic reports every member's errors
+    under a tag in ``loc``. Keep the member with the fewest errors (the one the client most
+    likely meant; the first on a tie) and drop the tags."""
+    for _ in range(8):  # nested unions: one level per pass
+        tagged = []
+        for i, e in enumerate(errors):
+            t = next((j for j, x in enumerate(e["loc"]) if j > 0 and _is_tag(x)), None) if e["loc"][:1] == ["body"] else None
+            if t is not None:
+                tagged.append((i, tuple(e["loc"][:t]), e["loc"][t]))
+        if not tagged:
+            return errors
+        branches: dict[tuple, dict[str, int]] = {}
+        for _i, prefix, tag in tagged:
+            counts = branches.setdefault(prefix, {})
+            counts[tag] = counts.get(tag, 0) + 1
+        keep = {prefix: min(counts, key=counts.get) for prefix, counts in branches.items()}
+        drop, out = set(), []
+        for i, prefix, tag in tagged:
+            if keep[prefix] != tag:
+                drop.add(i)
+        tags = {i: len(prefix) for i, prefix, _tag in tagged}
+        for i, e in enumerate(errors):
+            if i in drop:
+                continue
+            if i in tags:
+                e = {**e, "loc": [*e["loc"][: tags[i]], *e["loc"][tags[i] + 1 :]]}
+            out.append(e)
+        errors = out
+    return errors
 
 
 def _pattern(loc: tuple) -> tuple:
@@ -214,15 +279,17 @@ def validation_problem(request: Request, exc: RequestValidationError) -> JSONRes
         got = f"got `{content_type}`" if content_type else "the request has no Content-Type"
         return problem_response(request, "unsupported-media-type", f"the body must be JSON: {JSON_HINT} ({got})")
     body_type = _body_type(request, exc)
+    plain = _one_branch([{**e, "loc": [x if isinstance(x, (str, int)) else str(x) for x in e.get("loc", ())]} for e in raw])
+    # `corner` for `corners`: the "unknown field, did you mean" says it all, drop "corners is required"
+    covered = set()
+    for e in plain:
+        if e.get("type") == "extra_forbidden" and e["loc"][:1] == ["body"]:
+            guess = closest(str(e["loc"][-1]), _fields_at(body_type, e["loc"][1:-1]))
+            if guess is not None:
+                covered.add((*e["loc"][:-1], guess))
+    plain = [e for e in plain if not (e.get("type") == "missing" and tuple(e["loc"]) in covered)]
     errors = _collapse(
-        [
-            {
-                "loc": [x if isinstance(x, (str, int)) else str(x) for x in e.get("loc", ())],
-                "msg": _message(e, body_type),
-                "type": str(e.get("type", "")),
-            }
-            for e in raw
-        ]
+        [{"loc": e["loc"], "msg": _message(e, body_type), "type": str(e.get("type", ""))} for e in plain]
     )
     first = errors[0] if errors else {"loc": [], "msg": "invalid request"}
     where = ".".join(str(x) for x in first["loc"])

@@ -65,18 +65,31 @@ def test_rows_of_four_get_one_error_naming_row_format(client):
 
 def test_distinct_errors_stay_distinct_and_counted(client):
     xyzw = 'a point is [x, y] or [x, y, z]; for rows of 4 numbers (x, y, z, w: SoftGym particles) pass "row_format": "xyzw"'
-    body = {"vertices": [[0, 0, 0, 1]] * 10 + [[1, True]] * 3, "corners": [0, 1, 2]}
-    r = client.post("/v1/mesh/distribution", json=body)
+    body = {"points": [[0, 0, 0, 1]] * 10 + [[1, True]] * 3, "tolerance": -1}
+    r = client.post("/v1/classify", json=body)
     _check(r, _problem(
-        "/v1/mesh/distribution",
-        f"body.vertices.0: {xyzw} (10 rows alike, the first shown; and 2 more errors)",
+        "/v1/classify",
+        f"body.points.0: {xyzw} (10 rows alike, the first shown; and 2 more errors)",
         [
-            {"loc": ["body", "vertices", 0], "msg": xyzw, "type": "value_error", "count": 10},
-            {"loc": ["body", "vertices", 10, 1], "msg": "a coordinate is a number (not a boolean or a string)",
+            {"loc": ["body", "points", 0], "msg": xyzw, "type": "value_error", "count": 10},
+            {"loc": ["body", "points", 10, 1], "msg": "a coordinate is a number (not a boolean or a string)",
              "type": "value_error", "count": 3},
-            {"loc": ["body", "corners"], "msg": "expected at least 4 items; got 3", "type": "too_short"},
+            {"loc": ["body", "tolerance"], "msg": "Input should be greater than or equal to 0", "type": "greater_than_equal"},
         ],
     ))
+
+
+def test_mesh_rows_of_four_get_one_error_naming_row_format(client):
+    xyzw = 'a point is [x, y] or [x, y, z]; for rows of 4 numbers (x, y, z, w: SoftGym particles) pass "row_format": "xyzw"'
+    r = client.post("/v1/mesh/distribution", json={"vertices": [[i, i * i, 0, 1] for i in range(30)], "corners": [0, 1, 2, 3]})
+    _check(r, _problem("/v1/mesh/distribution", f"body.vertices.0: {xyzw} (30 rows alike, the first shown)",
+                       [{"loc": ["body", "vertices", 0], "msg": xyzw, "type": "too_long", "count": 30}]))
+
+
+def test_mesh_unknown_field_names_the_closest(client):
+    r = client.post("/v1/mesh/distribution", json={"vertices": [[0, 0], [1, 0], [1, 1], [0, 1]], "corner": [0, 1, 2, 3]})
+    assert r.json()["errors"][0] == {"loc": ["body", "corner"], "msg": "unknown field `corner`; did you mean `corners`?",
+                                     "type": "extra_forbidden"}
 
 
 @pytest.mark.parametrize(
