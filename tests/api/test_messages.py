@@ -56,22 +56,22 @@ def test_points_as_objects_get_one_error_with_the_shape(client):
 
 
 def test_rows_of_four_get_one_error_naming_row_format(client):
-    msg = 'a point is [x, y] or [x, y, z]; for rows of 4 numbers (x, y, z, w: SoftGym particles) pass "row_format": "xyzw"'
+    msg = ('points: rows of 4 numbers: pass "row_format": "xyzw" for x, y, z, w rows (SoftGym / PyFleX particles: '
+           "x, y, z, inverse mass; the 4th column is ignored), or send [x, y] or [x, y, z] rows")
     r = client.post("/v1/classify", json={"points": [[i, i * i, 0.0, 1.0] for i in range(72)]})
-    _check(r, _problem("/v1/classify", f"body.points.0: {msg} (72 rows alike, the first shown)",
-                       [{"loc": ["body", "points", 0], "msg": msg, "type": "value_error", "count": 72}]))
-    assert len(r.content) < 600
+    _check(r, _problem("/v1/classify", f"body: {msg}", [{"loc": ["body"], "msg": msg, "type": "value_error"}]))
+    assert len(r.content) < 800
 
 
 def test_distinct_errors_stay_distinct_and_counted(client):
-    xyzw = 'a point is [x, y] or [x, y, z]; for rows of 4 numbers (x, y, z, w: SoftGym particles) pass "row_format": "xyzw"'
-    body = {"points": [[0, 0, 0, 1]] * 10 + [[1, True]] * 3, "tolerance": -1}
+    body = {"points": [{"x": 0, "y": 0}] * 10 + [[1, True]] * 3, "tolerance": -1}
+    obj = 'a point is [x, y] or [x, y, z], not an object: write {"x": 1, "y": 2} as [1, 2]'
     r = client.post("/v1/classify", json=body)
     _check(r, _problem(
         "/v1/classify",
-        f"body.points.0: {xyzw} (10 rows alike, the first shown; and 2 more errors)",
+        f"body.points.0: {obj} (10 rows alike, the first shown; and 2 more errors)",
         [
-            {"loc": ["body", "points", 0], "msg": xyzw, "type": "value_error", "count": 10},
+            {"loc": ["body", "points", 0], "msg": obj, "type": "value_error", "count": 10},
             {"loc": ["body", "points", 10, 1], "msg": "a coordinate is a number (not a boolean or a string)",
              "type": "value_error", "count": 3},
             {"loc": ["body", "tolerance"], "msg": "Input should be greater than or equal to 0", "type": "greater_than_equal"},
