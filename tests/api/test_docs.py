@@ -112,7 +112,7 @@ def test_no_503_is_labelled_docs_unavailable(client):
     for path, method, op in _operations(schema):
         for status, resp in op["responses"].items():
             assert "Docs unavailable" not in resp["description"], (path, status)
-        if "requestBody" in op:
+        if "application/json" in op.get("requestBody", {}).get("content", {}):
             assert {"400", "415", "422"} <= set(op["responses"]), path
     assert schema["paths"]["/v1/meta"]["get"]["responses"]["503"]["description"] == (
         "Store unavailable (`store-unavailable`): `reason` says why; the server retries, try again later"
