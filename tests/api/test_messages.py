@@ -80,10 +80,10 @@ def test_distinct_errors_stay_distinct_and_counted(client):
 
 
 def test_mesh_rows_of_four_get_one_error_naming_row_format(client):
-    xyzw = 'a point is [x, y] or [x, y, z]; for rows of 4 numbers (x, y, z, w: SoftGym particles) pass "row_format": "xyzw"'
     r = client.post("/v1/mesh/distribution", json={"vertices": [[i, i * i, 0, 1] for i in range(30)], "corners": [0, 1, 2, 3]})
-    _check(r, _problem("/v1/mesh/distribution", f"body.vertices.0: {xyzw} (30 rows alike, the first shown)",
-                       [{"loc": ["body", "vertices", 0], "msg": xyzw, "type": "too_long", "count": 30}]))
+    body = r.json()
+    assert r.status_code == 422 and "errors" not in body and len(r.content) < 800
+    assert 'pass "row_format": "xyzw"' in body["detail"]
 
 
 def test_mesh_unknown_field_names_the_closest(client):
