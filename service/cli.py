@@ -155,7 +155,7 @@ class _Bars:
     log, a container) each prints one line when it is done.
     """
 
-    _DONE = {"write": "store written", "verify store": "store re-verified from the file"}
+    _DONE = {"write": "store written", "verify store": "store re-verified as written"}
 
     def __init__(self, enabled: bool, tty: bool | None = None):
         self.enabled = enabled

@@ -148,7 +148,7 @@ def test_build_command(capsys, tmp_path):
         "clothstrata: n=3 computed and verified (t)",
         "clothstrata: n=4 computed and verified (t)",
         "clothstrata: store written (t)",
-        "clothstrata: store re-verified from the file (t)",
+        "clothstrata: store re-verified as written (t)",
     ]
     lines = out.splitlines()
     assert lines[0].startswith(f"built sqlite:///{path} in ")

@@ -86,3 +86,64 @@ def test_build_read_tamper_rebuild(pg_url, stratifications_n5, tmp_path, monkeyp
     write_store(pg_url, {3: stratifications_n5[3]}, missed_dir=tmp_path)
     with open_store(pg_url) as store:
         assert store.n_values() == [3]
+
+
+_PG_HOLDER = """
+import sys
+from service.store.locking import build_lock
+with build_lock(sys.argv[1], sys.argv[2]):
+    print("locked", flush=True)
+    sys.stdin.read()
+"""
+
+
+def test_a_second_build_waits_for_the_advisory_lock(pg_url, stratifications_n5, tmp_path):
+    """Two builds of one database: the second says who holds the lock and waits (before, two
+    concurrent builds failed with a foreign-key violation)."""
+    import subprocess
+    import sys
+    import threading
+    import time
+    from pathlib import Path
+
+    from sqlalchemy.engine import make_url
+
+    from service.store.build import write_store
+    from service.store.errors import BuildBusy
+    from service.store.read import open_store
+
+    holder_dir, our_dir = tmp_path / "holder", tmp_path / "ours"  # two directories: only the database is shared
+    holder = subprocess.Popen(
+        [sys.executable, "-c", _PG_HOLDER, pg_url, str(holder_dir)],
+        cwd=Path(__file__).resolve().parents[2],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    shown = make_url(pg_url).render_as_string(hide_password=True)
+    try:
+        assert holder.stdout.readline() == "locked\n"
+        with pytest.raises(BuildBusy) as e:
+            write_store(pg_url, {3: stratifications_n5[3]}, missed_dir=our_dir, wait=False)
+        assert str(e.value).startswith(f"another build of {shown} is running (PostgreSQL backend pid ")
+        assert str(e.value).endswith("); try again when it has finished")
+        said, done = [], []
+        t = threading.Thread(
+            target=lambda: done.append(
+                write_store(pg_url, {3: stratifications_n5[3]}, missed_dir=our_dir, notify=said.append)
+            )
+        )
+        t.start()
+        deadline = time.monotonic() + 30
+        while not said and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert len(said) == 1 and said[0].endswith("; waiting for it to finish")
+        time.sleep(0.2)
+        assert t.is_alive()
+    finally:
+        holder.stdin.close()
+        holder.wait(timeout=30)
+    t.join(timeout=120)
+    assert done and done[0]["parameters"]["n_values"] == [3]
+    with open_store(pg_url) as store:
+        assert store.n_values() == [3]
