@@ -1,6 +1,7 @@
 """The clothstrata command: exact output, one-line errors, exit statuses."""
 
 import json
+import os
 import re
 import subprocess
 import sys
@@ -238,3 +239,50 @@ def test_export_to_a_closed_pipe(store_path_n5):
     p.wait()
     assert json.loads(first)["a"] == "++++++++++"
     assert b"Traceback" not in err
+
+
+def test_the_first_build_in_serve_shows_progress(capsys, monkeypatch, tmp_path):
+    """Not a terminal (a log, a container): one line per step of the build, on stderr."""
+    _fake_server(monkeypatch)
+    import service.store.build as b
+
+    def fake_build(url, progress, notify, **k):
+        for n in (3, 4):
+            progress(f"n={n} sample strata", 1, 2)
+            progress(f"n={n} verify", 1, 1)
+        notify("another build of x is running (pid 1, lock y); waiting for it to finish")
+        progress("write", 5, 5)
+        progress("verify store", 2, 2)
+
+    monkeypatch.setattr(b, "build_store", fake_build)
+    status, out, err = run(capsys, "serve", "--database-url", str(tmp_path / "s.sqlite"))
+    assert (status, out) == (0, "")
+    assert [re.sub(r"\(\d+\.\d s\)$", "(t)", x) for x in err.splitlines()] == [
+        "clothstrata: no store yet; building it (exact, n <= 6)",
+        "clothstrata: n=3 computed and verified (t)",
+        "clothstrata: n=4 computed and verified (t)",
+        "clothstrata: another build of x is running (pid 1, lock y); waiting for it to finish",
+        "clothstrata: store written (t)",
+        "clothstrata: store re-verified as written (t)",
+    ]
+
+
+def test_build_on_a_terminal_shows_one_bar_per_step(monkeypatch, tmp_path):
+    import tqdm as tqdm_mod
+
+    from service.cli import _Bars
+    from service.store.build import build_store
+
+    made = []
+    real = tqdm_mod.tqdm
+
+    def counting(*a, **k):
+        bar = real(*a, **{**k, "file": open(os.devnull, "w")})  # noqa: SIM115
+        made.append(k["desc"])
+        return bar
+
+    monkeypatch.setattr(tqdm_mod, "tqdm", counting)
+    bars = _Bars(enabled=True, tty=True)
+    build_store(tmp_path / "t.sqlite", n_max=5, progress=bars, notify=bars.notify)
+    bars.close()
+    assert [d.split(" ")[0] if d.startswith("n=") else d for d in made] == ["n=3", "n=4", "n=5", "write", "verify store"]
