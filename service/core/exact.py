@@ -244,8 +244,12 @@ def _split_exponents(six: np.ndarray) -> np.ndarray:
     shift = np.clip(x - top + _CLUSTER_TOP, -2000, 2000)  # zero terms are clipped; they stay 0
     values = np.ldexp(m, shift.astype(np.int32))
     out = np.zeros(x.shape[0], dtype=np.int8)
+    last = np.where(m != 0, cluster, -1).max(axis=1)  # the last cluster holding a nonzero term
     todo = np.arange(x.shape[0])
     for c in range(x.shape[1]):
+        todo = todo[last[todo] >= c]
+        if not todo.size:
+            break
         vals = np.where(cluster[todo] == c, values[todo], 0.0)
         sign = expansion_sign(list(vals.T))
         out[todo] = sign

@@ -1,0 +1,381 @@
+"""Issue 7's speed table, every row beside its baseline measured in the same run (not a test).
+
+In process:
+  E1  exact orientation of 10^6 near-collinear triples vs plain float numpy (and the
+      `shewchuk` package's C predicate, called per triple, when it is installed)
+  E2  worst case vs typical exact orientation per determinant (issue 6 section 1): 10
+      configurations of 64 points: random, subnormal (~1e-320), scaled by 1e300, 1e300 and
+      1e-300 mixed, integer grids (exact walls) at mixed extreme scales
+  B   batch classify of 1000 six-point configurations: classify_many vs classify_array
+  G   shortest over a state kind and the state graph vs the unrestricted shortest
+  M   mesh of 200k vertices: Service.mesh_distribution vs a naive float numpy version + table
+HTTP (a live uvicorn on a random loopback port, wrk when installed; else these rows are skipped):
+  H1  POST /v1/classify (6 points) vs GET /livez, and a bare FastAPI POST with pydantic
+  H2  POST /v1/classify, a batch of 1000 configurations (batches/s) vs in-process classify_array
+  H3  POST /v1/mesh/distribution, 200k vertices, vs the same floats as a flat list[float]
+      through pydantic's own JSON parser and np.asarray
+  H4  server start to ready and RSS, vs a bare FastAPI app
+
+Usage: python benchmarks/bench_speed.py [--database-url PATH] [--seconds 3] [--skip-http]
+Bounded: about 2 minutes (a store is built first when PATH holds none, about 10 s more).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+import textwrap
+import time
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from service.core.orientation import orientation_signs  # noqa: E402
+from service.core.signs import decode, encode_many, to_string, triples  # noqa: E402
+from service.ops import Service  # noqa: E402
+
+
+def best(f, reps: int = 3) -> float:
+    out = float("inf")
+    for _ in range(reps):
+        t = time.perf_counter()
+        f()
+        out = min(out, time.perf_counter() - t)
+    return out
+
+
+def _store(url: str | None) -> str:
+    if url and ("://" in url or Path(url).is_file()):
+        return url
+    from service.store.build import build_store
+
+    path = Path(url) if url else Path(tempfile.mkdtemp(prefix="clothstrata-speed-")) / "clothstrata.sqlite"
+    print(f"building the n <= 6 store at {path} ...", flush=True)
+    build_store(path, n_max=6, missed_dir=path.parent)
+    return str(path)
+
+
+def float_signs(P: np.ndarray) -> np.ndarray:
+    """The naive baseline: the float determinant's sign, (..., 3, 2) triples."""
+    a, b, c = P[..., 0, :], P[..., 1, :], P[..., 2, :]
+    return np.sign((a[..., 0] - c[..., 0]) * (b[..., 1] - c[..., 1]) - (a[..., 1] - c[..., 1]) * (b[..., 0] - c[..., 0]))
+
+
+def near_collinear(n: int, seed: int = 1) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=(n, 2))
+    b = a + rng.normal(size=(n, 2))
+    c = a + rng.choice([0.5, 0.25, 2.0, -1.0, 3.0, 0.1, 1 / 3], size=(n, 1)) * (b - a)
+    c[:, 1] += rng.integers(-2, 3, size=n) * np.spacing(c[:, 1])
+    return np.stack([a, b, c], axis=1)
+
+
+def on_a_line(rng, shape) -> np.ndarray:
+    a, b = rng.normal(size=(shape[0], 1, 2)), rng.normal(size=(shape[0], 1, 2))
+    p = a + rng.uniform(-2, 3, size=shape[:2] + (1,)) * (b - a)
+    return p + rng.integers(-2, 3, size=shape) * np.spacing(p)
+
+
+def oracle(P: np.ndarray) -> np.ndarray:
+    out = []
+    for (ax, ay), (bx, by), (cx, cy) in P.tolist():
+        ax, ay, bx, by, cx, cy = map(Fraction, (ax, ay, bx, by, cx, cy))
+        d = (ax - cx) * (by - cy) - (ay - cy) * (bx - cx)
+        out.append((d > 0) - (d < 0))
+    return np.asarray(out)
+
+
+def bench_exact() -> None:
+    n = 10**6
+    P = near_collinear(n)
+    print(f"\nE1. exact orientation of {n:,} near-collinear triples (best of 3)")
+    tf = best(lambda: float_signs(P))
+    te = best(lambda: orientation_signs(P))
+    ours = orientation_signs(P)[:, 0]
+    wrong_float = int((float_signs(P) != ours).sum())
+    sample = np.random.default_rng(0).choice(n, 20_000, replace=False)
+    ours_wrong = int((oracle(P[sample]) != ours[sample]).sum())
+    print(f"    float numpy            {tf * 1e3:8.1f} ms   ({wrong_float:,} wrong signs)")
+    print(f"    exact (ours)           {te * 1e3:8.1f} ms   {te / tf:5.1f}x float (goal <= 10x); "
+          f"{ours_wrong} errors against a Fraction oracle on 20,000 of them")
+    try:
+        from shewchuk import orientation
+    except ImportError:
+        print("    shewchuk C core        not installed (pip install shewchuk)")
+        return
+    m = 200_000
+    rows = P[:m].reshape(m, 6).tolist()
+    t = time.perf_counter()
+    sh = [orientation(ax, ay, bx, by, cx, cy) for ax, ay, bx, by, cx, cy in rows]
+    ts = (time.perf_counter() - t) * n / m
+    agree = int((np.asarray(sh) == ours[:m]).sum())
+    print(f"    shewchuk C core        {ts * 1e3:8.1f} ms   {ts / tf:5.1f}x float (one Python call per triple, "
+          f"timed on {m:,}, scaled); agrees with ours on {agree:,}/{m:,}")
+
+
+def bench_worst_case() -> None:
+    rng = np.random.default_rng(3)
+    shape = (10, 64, 2)
+    grid = rng.integers(-3, 4, size=shape).astype(float)
+    cases = {
+        "random floats in [0,1) (typical)": rng.random(shape),
+        "near-collinear (64 points, 2 ulps off one line)": on_a_line(rng, shape),
+        "subnormal (~1e-320)": rng.integers(-3000, 3000, size=shape) * 5e-324,
+        "scaled by 1e300": rng.random(shape) * 1e300,
+        "1e300 and 1e-300 mixed": np.where(rng.random((10, 64, 1)) < 0.5, rng.random(shape) * 1e300, rng.random(shape) * 1e-300),
+        "integer grid, points at 2^-1074..2^1000": np.ldexp(grid, rng.choice([-1074, -600, 0, 600, 1000], size=(10, 64, 1))),
+    }
+    print("\nE2. worst case vs typical, exact orientation per determinant (10 configurations of 64 points; best of 3)")
+    typical = None
+    for name, C in cases.items():
+        dets = C.shape[0] * len(triples(C.shape[1]))
+        t = best(lambda: orientation_signs(C)) / dets
+        typical = typical or t
+        print(f"    {name:<42}{t * 1e9:8.0f} ns/det   {t / typical:5.1f}x typical (goal <= 20x)")
+    print("    (before: 10 subnormal configurations took 18 s, one Fraction per triple)")
+
+
+def bench_batch(svc: Service) -> np.ndarray:
+    P = np.random.default_rng(0).random((1000, 6, 2))
+    confs = P.tolist()
+    tm = best(lambda: svc.classify_many(confs))
+    tl = best(lambda: [svc.classify(c) for c in confs], 2)
+    ta = best(lambda: svc.classify_array(P))
+    print("\nB.  batch classify of 1000 six-point configurations, in process (best of 3)")
+    print(f"    classify_array          {ta * 1e3:8.2f} ms")
+    print(f"    classify_many           {tm * 1e3:8.2f} ms   {tm / ta:5.1f}x classify_array")
+    print(f"    classify one by one     {tl * 1e3:8.2f} ms   {tl / ta:5.1f}x classify_array (what the route did before)")
+    return P
+
+
+def bench_graph(svc: Service) -> None:
+    from service.api.routers import reply
+    from service.api.schemas import StateGraph
+
+    a = svc.atlas(6)
+    rng = np.random.default_rng(0)
+    pairs = [(to_string(decode(int(a.codes[i]), 6)), to_string(decode(int(a.codes[j]), 6)))
+             for i, j in rng.integers(0, a.n_strata, size=(300, 2))]
+
+    def per(f) -> float:
+        t = time.perf_counter()
+        for s, d in pairs:
+            f(s, d)
+        return (time.perf_counter() - t) / len(pairs)
+
+    base = per(lambda s, d: svc.shortest({"signs": s}, {"signs": d}))
+    print("\nG.  shortest transitions and state graphs, n = 6, per call (300 random pairs)")
+    print(f"    shortest, unrestricted            {base * 1e3:7.3f} ms")
+    for kind in ("sigma", "sn", "cyclic"):
+        per(lambda s, d: svc.shortest({"signs": s}, {"signs": d}, over=kind))  # first call builds the cache
+        t = per(lambda s, d: svc.shortest({"signs": s}, {"signs": d}, over=kind))
+        print(f"    shortest over {kind:<19} {t * 1e3:7.3f} ms   {t / base:5.2f}x unrestricted (goal <= 2x)")
+    for kind in ("sigma", "cyclic"):
+        svc.state_graph(6, kind)
+        t = best(lambda: svc.state_graph(6, kind), 20)
+        tr = best(lambda: reply(StateGraph, svc.state_graph(6, kind)), 3)
+        print(f"    state_graph {kind:<21} {t * 1e3:7.3f} ms   {t / base:5.2f}x (the route serves its bytes "
+              f"from one serialisation; serialising anew would be {tr * 1e3:.1f} ms)")
+
+
+def mesh_body(n: int = 200_000, seed: int = 0) -> tuple[np.ndarray, list[int]]:
+    rng = np.random.default_rng(seed)
+    side = int(np.sqrt(n))
+    u, v = np.meshgrid(np.linspace(0, 0.6, side), np.linspace(0, 0.4, n // side + 1))
+    xy = np.stack([u.ravel(), v.ravel()], 1)[:n]
+    verts = np.column_stack([xy + rng.normal(scale=0.02, size=xy.shape), rng.normal(scale=0.01, size=n)])
+    return verts, [0, side - 1, n - side, n - 1]
+
+
+def bench_mesh(svc: Service, verts: np.ndarray, corners: list[int]) -> None:
+    from service.core.mesh import zone_table
+
+    atlas = svc.atlas(5)
+    labels, table = zone_table(atlas.strat, "sn")
+    t5 = np.asarray(triples(5))
+
+    def naive():
+        pts = verts[:, :2]
+        others = np.setdiff1d(np.arange(len(pts)), corners)
+        conf = np.concatenate([np.broadcast_to(pts[corners], (others.size, 4, 2)), pts[others, None, :]], axis=1)
+        P = conf[:, t5]
+        return table[encode_many(float_signs(P))]
+
+    tn = best(naive)
+    tm = best(lambda: svc.mesh_distribution(verts, corners, kind="sn"))
+    print(f"\nM.  mesh of {len(verts):,} vertices, in process (best of 3)")
+    print(f"    naive float numpy + table    {tn * 1e3:8.1f} ms")
+    print(f"    Service.mesh_distribution    {tm * 1e3:8.1f} ms   {tm / tn:5.1f}x naive (goal <= 3x)")
+
+
+# ---- HTTP ---------------------------------------------------------------------------------
+
+BARE_APP = textwrap.dedent(
+    """
+    import sys, uvicorn
+    from fastapi import FastAPI
+    from pydantic import BaseModel
+    class Body(BaseModel):
+        points: list[list[float]]
+    app = FastAPI()
+    @app.get("/livez")
+    def livez():
+        return {"status": "alive"}
+    @app.get("/readyz")
+    def readyz():
+        return {"status": "ready"}
+    @app.post("/v1/classify")
+    def classify(body: Body):
+        return {"n": len(body.points)}
+    uvicorn.run(app, host="127.0.0.1", port=int(sys.argv[1]), log_level="warning")
+    """
+)
+
+
+def _port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _rss_mib(pid: int) -> float:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+class Server:
+    """A server subprocess on a random loopback port, timed from start to ready."""
+
+    def __init__(self, args: list[str], port: int):
+        import httpx
+
+        env = {k: v for k, v in os.environ.items() if not k.startswith("CLOTHSTRATA_")}
+        env["CLOTHSTRATA_LOG_LEVEL"] = "warning"
+        self.base = f"http://127.0.0.1:{port}"
+        t = time.perf_counter()
+        self.proc = subprocess.Popen(args, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                if httpx.get(self.base + "/readyz", timeout=1).status_code == 200:
+                    break
+            except httpx.TransportError:
+                pass
+            if time.monotonic() > deadline or self.proc.poll() is not None:
+                self.stop()
+                raise SystemExit(f"{args} did not become ready")
+            time.sleep(0.05)
+        self.ready_s = time.perf_counter() - t
+        self.rss = _rss_mib(self.proc.pid)
+
+    def stop(self) -> None:
+        self.proc.terminate()
+        try:
+            self.proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+
+
+def wrk(url: str, seconds: float, body: Path | None = None, conns: int = 8) -> float:
+    cmd = ["wrk", "-t2", f"-c{conns}", f"-d{max(1, round(seconds))}s", url]
+    if body is not None:
+        script = body.with_suffix(".lua")
+        script.write_text(
+            'wrk.method = "POST"\nwrk.headers["Content-Type"] = "application/json"\n'
+            f'local f = io.open("{body}", "r")\nwrk.body = f:read("*a")\nf:close()\n'
+        )
+        cmd[1:1] = ["-s", str(script)]
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=seconds + 30).stdout
+    line = next((x for x in out.splitlines() if x.startswith("Requests/sec:")), None)
+    if line is None or "Non-2xx" in out:
+        raise SystemExit(f"wrk failed: {out}")
+    return float(line.split()[1])
+
+
+def bench_http(db: str, seconds: float, batch: np.ndarray, verts: np.ndarray, corners: list[int], svc: Service) -> None:
+    import httpx
+    from pydantic import TypeAdapter
+
+    if shutil.which("wrk") is None:
+        print("\nH.  HTTP rows skipped: wrk is not installed (apt-get install -y wrk)")
+        return
+    tmp = Path(tempfile.mkdtemp(prefix="clothstrata-wrk-"))
+    six = tmp / "six.json"
+    six.write_text(json.dumps({"points": [[0, 0], [4, 0], [4.5, 3], [0.5, 3.2], [2, 1], [1.1, 2.3]]}))
+    thousand = tmp / "batch.json"
+    thousand.write_text(json.dumps({"configurations": batch.tolist()}))
+    port = _port()
+    bare = Server([sys.executable, "-c", BARE_APP, str(port)], port)
+    try:
+        bare_livez = wrk(bare.base + "/livez", seconds)
+        bare_post = wrk(bare.base + "/v1/classify", seconds, six)
+    finally:
+        bare.stop()
+    port = _port()
+    srv = Server([sys.executable, "-m", "service.api.server", "--host", "127.0.0.1", "--port", str(port), "--database-url", db], port)
+    try:
+        livez = wrk(srv.base + "/livez", seconds)
+        one = wrk(srv.base + "/v1/classify", seconds, six)
+        many = wrk(srv.base + "/v1/classify", seconds, thousand, conns=4)
+        body = json.dumps({"vertices": verts.tolist(), "corners": corners, "kind": "sn"}).encode()
+        flat = json.dumps(verts.ravel().tolist()).encode()
+        with httpx.Client(base_url=srv.base, timeout=60) as c:
+            assert c.post("/v1/mesh/distribution", content=body, headers={"content-type": "application/json"}).status_code == 200
+            mesh = best(lambda: c.post("/v1/mesh/distribution", content=body, headers={"content-type": "application/json"}), 3)
+        adapter = TypeAdapter(list[float])
+        parse = best(lambda: np.asarray(adapter.validate_json(flat)).reshape(-1, 3), 3)
+        rss = srv.rss
+        ready = srv.ready_s
+    finally:
+        srv.stop()
+    ta = best(lambda: svc.classify_array(batch))
+    print(f"\nH.  HTTP on loopback (uvicorn, wrk {seconds:g} s per row, 8 connections; 4 for batches)")
+    print(f"    GET /livez                          {livez:8.0f} req/s")
+    print(f"    POST /v1/classify, 6 points         {one:8.0f} req/s   {one / livez:4.0%} of /livez (goal >= 70%)")
+    print(f"    bare FastAPI: GET /livez {bare_livez:.0f} req/s, POST with pydantic {bare_post:.0f} req/s; "
+          f"classify is {one / bare_post:.0%} of the bare POST")
+    print(f"    POST /v1/classify, 1000 configs     {many:8.1f} batches/s (goal >= 100; "
+          f"in-process classify_array: {1 / ta:.0f}/s)")
+    print(f"    POST /v1/mesh/distribution, {len(verts) // 1000}k v  {mesh * 1e3:8.0f} ms   (goal <= 200 ms; the same floats as a "
+          f"flat list[float] through pydantic + np.asarray: {parse * 1e3:.0f} ms)")
+    print(f"    server start to ready               {ready:8.2f} s, RSS {rss:.0f} MiB   (bare app: {bare.ready_s:.2f} s, "
+          f"{bare.rss:.0f} MiB)")
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--database-url", default=None, help="an existing store (built here if missing)")
+    ap.add_argument("--seconds", type=float, default=3.0, help="wrk duration per HTTP row")
+    ap.add_argument("--skip-http", action="store_true")
+    ap.add_argument("--http-only", action="store_true")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    db = _store(args.database_url)
+    svc = Service.from_store(db)
+    if not args.http_only:
+        bench_exact()
+        bench_worst_case()
+    batch = bench_batch(svc) if not args.http_only else np.random.default_rng(0).random((1000, 6, 2))
+    verts, corners = mesh_body()
+    if not args.http_only:
+        bench_graph(svc)
+        bench_mesh(svc, verts, corners)
+    if not args.skip_http:
+        bench_http(db, args.seconds, batch, verts, corners, svc)
+    print(f"\n(whole run {time.perf_counter() - t0:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()
