@@ -19,6 +19,7 @@ from .mesh import (
     MeshRequest,
 )
 from .meta import Live, Meta, Ready
+from .pictures import DistancesPictureRequest, ZonesPictureRequest
 from .states import StateGraph, StateItem, StatesList
 from .strata import NeighborItem, Neighbors, Stratum
 from .transitions import (
@@ -69,6 +70,8 @@ __all__ = [
     "MeshDistribution",
     "MeshDistanceRequest",
     "MeshDistance",
+    "ZonesPictureRequest",
+    "DistancesPictureRequest",
     "Meta",
     "Live",
     "Ready",
