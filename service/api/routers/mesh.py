@@ -327,7 +327,7 @@ def _file_distribution(svc, data: bytes, fmt: str, name: str, fields: dict):
     responses=responses(400, 413, 422, 503),
     openapi_extra=_FILE_BODY,
 )
-async def distribution_file(request: Request, svc: ServiceDep):
+async def mesh_distribution_file(request: Request, svc: ServiceDep):
     from ...io import format_of
 
     media_type = request.headers.get("content-type", "").split(";")[0].strip().lower()
