@@ -9,6 +9,7 @@ __all__ = [
     "NotRealisable",
     "NotAStratum",
     "NoPath",
+    "NoPlan",
 ]
 
 
@@ -56,3 +57,12 @@ class NoPath(ClothstrataError):
         super().__init__(message)
         self.reason = reason
         self.reachable = reachable
+
+
+class NoPlan(ClothstrataError):
+    """No single-point motion plan reaches the target from this configuration under the given
+    movable points, box, clearance and step limit; ``reason`` says which constraint failed."""
+
+    def __init__(self, message: str, reason: str):
+        super().__init__(message)
+        self.reason = reason

@@ -1,0 +1,493 @@
+"""Motion plans: single-point moves taking a real configuration into a target stratum or state.
+
+A plan moves one point at a time along a straight segment while the others stand still. Moving
+p changes only the signs of the triples containing p, each an affine function of p's position
+(:mod:`service.core.movecells`), so along a one-point segment every determinant is linear in the
+segment's parameter: a determinant with the same strict sign at both ends never vanishes on the
+segment, one with opposite signs vanishes exactly once. A step is therefore planned by picking
+a point of the cell that differs from p's current cell in the one wall to cross, and it crosses
+exactly that wall, once, at a point on no other wall. A *reposition* moves p inside its own cell
+(no sign changes): it moves the lines through p, which can open a crossing for another point.
+
+The search is A* over geometric states (a configuration and its stratum), each crossing costing
+1 and each reposition 0, with the exact combinatorial distance to the target as the heuristic:
+breadth-first over the stored adjacencies restricted to walls containing a movable point
+(:func:`crossing_distances`). Crossings towards the target are tried first, then repositions,
+then crossings away from it. A plan is ``minimal`` when its number of crossings equals that
+combinatorial shortest length (no plan under the same movable points can cross fewer walls).
+
+Every waypoint is an exact float configuration (moved points snapped to short dyadic
+coordinates); fixed points are copied bit for bit. :func:`verify_step` and :func:`verify_plan`
+re-check a plan with rational arithmetic alone.
+"""
+
+from __future__ import annotations
+
+import heapq
+from collections import OrderedDict
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .movecells import cell_exists, far_box, incident, infeasible_core, pick
+from .errors import InvalidInput, NoPath, NoPlan
+from .graph import Atlas, alignment
+from .orientation import orientation_signs
+from .planverify import middle_exact, verify_plan, verify_step
+from .signs import decode_many, encode, n_triples, triples
+
+__all__ = [
+    "Step",
+    "Plan",
+    "Planner",
+    "crossing_distances",
+    "relative_clearance",
+    "verify_step",
+    "verify_plan",
+    "DEFAULT_MARGIN",
+    "DEFAULT_BUDGET",
+]
+
+#: the relative clearance a waypoint aims for (when the cell allows) beyond the one required
+DEFAULT_MARGIN = 0.05
+#: placement attempts (crossings and repositions tried) before the search gives up
+DEFAULT_BUDGET = 1500
+_SLACK = 1e-9  # float safety factor on the required clearance
+_MAX_REPOSITIONS = 2  # in a row
+_PRECHECK = 16  # exact cell checks before the search for at most this many targets
+
+
+@dataclass(frozen=True)
+class Step:
+    """One straight move of point ``move`` (0-based) from ``start`` to ``end``.
+
+    ``triple`` (sorted, 0-based) is the wall crossed and ``middle`` the point lying between the
+    other two at the crossing; both None for a reposition. ``code`` is the stratum after it."""
+
+    move: int
+    start: tuple[float, float]
+    end: tuple[float, float]
+    triple: tuple[int, int, int] | None
+    middle: int | None
+    code: int
+
+    @property
+    def alignment(self) -> str | None:
+        return None if self.triple is None else alignment(self.triple, self.middle)
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A verified sequence of steps; ``waypoints[i]`` is the configuration after step i."""
+
+    steps: list[Step]
+    waypoints: list[np.ndarray]
+    shortest: int
+    clearance: float
+    start_clearance: float
+    distance: float
+    attempts: int
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def length(self) -> int:
+        return sum(1 for s in self.steps if s.triple is not None)
+
+    @property
+    def minimal(self) -> bool:
+        return self.length == self.shortest
+
+
+def _csr(atlas: Atlas, movable) -> tuple[np.ndarray, np.ndarray]:
+    """(indptr, neighbours) of the adjacency restricted to walls with a movable point."""
+    indptr, nbr = atlas._indptr, atlas._nbr
+    if movable is None or len(set(movable)) == atlas.n:
+        return indptr, nbr
+    keep = atlas.movable_edges(movable)[atlas._nbr_edge]
+    src = np.repeat(np.arange(atlas.n_strata), np.diff(indptr))
+    counts = np.bincount(src[keep], minlength=atlas.n_strata)
+    return np.concatenate([[0], np.cumsum(counts)]), nbr[keep]
+
+
+def crossing_distances(atlas: Atlas, targets, movable=None, csr=None) -> np.ndarray:
+    """(S,) fewest wall crossings from each stratum to any of ``targets`` (stratum indices), each
+    crossing a wall whose triple contains a ``movable`` point (0-based; None: all); -1 where no
+    sequence reaches a target. Breadth-first, one vectorised gather per level."""
+    indptr, nbr = csr if csr is not None else _csr(atlas, movable)
+    dist = np.full(atlas.n_strata, -1, dtype=np.int64)
+    front = np.unique(np.asarray(list(targets), dtype=np.int64))
+    dist[front] = 0
+    level = 0
+    while front.size:
+        level += 1
+        starts = indptr[front]
+        counts = indptr[front + 1] - starts
+        offsets = np.repeat(starts - np.cumsum(counts) + counts, counts)
+        nb = nbr[offsets + np.arange(int(counts.sum()))]
+        nb = nb[dist[nb] < 0]
+        dist[nb] = level
+        front = np.flatnonzero(dist == level) if nb.size > 64 else np.unique(nb)
+    return dist
+
+
+def relative_clearance(X, scale: float) -> np.ndarray:
+    """(..., C(n,3)) smallest height of each triple's triangle over ``scale`` (floats)."""
+    X = np.asarray(X, dtype=np.float64)
+    t = np.asarray(triples(X.shape[-2]), dtype=np.intp)
+    a, b, c = X[..., t[:, 0], :], X[..., t[:, 1], :], X[..., t[:, 2], :]
+    det = np.abs((b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0]))
+    side = np.maximum.reduce([np.hypot(*np.moveaxis(b - a, -1, 0)), np.hypot(*np.moveaxis(c - a, -1, 0)),
+                              np.hypot(*np.moveaxis(c - b, -1, 0))])
+    return det / side / scale
+
+
+@dataclass(eq=False)
+class _Node:
+    X: np.ndarray
+    signs: np.ndarray
+    index: int
+    g: int
+    steps: int
+    parent: "_Node | None"
+    move: int
+    pos: int  # triple position crossed; -1 for a reposition or the start
+    reps: int
+    gens: list = field(default_factory=list)
+
+
+class Planner:
+    """Motion plans over one stratification; caches the distance arrays of recent targets."""
+
+    def __init__(self, atlas: Atlas, cache: int = 64):
+        self.atlas = atlas
+        self.n = atlas.n
+        self._cache: OrderedDict = OrderedDict()
+        self._size = cache
+        self._edge_pos = np.asarray(atlas.strat.edge_triple, dtype=np.int64).tolist()
+        self._triples = triples(self.n)
+
+    def _lru(self, key, make):
+        hit = self._cache.get(key)
+        if hit is None:
+            hit = self._cache[key] = make()
+            if len(self._cache) > self._size:
+                self._cache.popitem(last=False)
+        else:
+            self._cache.move_to_end(key)
+        return hit
+
+    def edges_for(self, movable: tuple[int, ...]):
+        """(CSR of the allowed adjacency, allowed-edge list) for these movable points."""
+        return self._lru(("edges", movable), lambda: (
+            _csr(self.atlas, movable), self.atlas.movable_edges(movable).tolist()))
+
+    def distances(self, targets: np.ndarray, movable: tuple[int, ...]) -> np.ndarray:
+        """:func:`crossing_distances` as a list, cached for recent (targets, movable)."""
+        key = ("dist", np.asarray(targets, dtype=np.int64).tobytes(), movable)
+        csr = self.edges_for(movable)[0]
+        return self._lru(key, lambda: crossing_distances(self.atlas, targets, movable, csr).tolist())
+
+    def plan(self, points, targets, movable=None, clearance: float = 0.0, box=None,
+             max_steps: int | None = None, budget: int = DEFAULT_BUDGET) -> Plan:
+        """A plan from ``points`` (n, 2) floats into any of ``targets`` (stratum indices).
+
+        ``movable``: 0-based points that may move (None: all); ``clearance``: every point placed
+        keeps at least this relative distance (smallest triangle height over the bounding-box
+        diagonal of ``points``) from every wall through it; ``box`` (x0, y0, x1, y1): where points
+        may go (default: the bounding box grown by its diagonal); ``max_steps``: at most this many
+        steps. Raises :class:`NoPlan` (or :class:`InvalidInput` for bad arguments)."""
+        atlas, n = self.atlas, self.n
+        X0 = np.array(points, dtype=np.float64)
+        if X0.shape != (n, 2) or not np.isfinite(X0).all():
+            raise InvalidInput(f"points must be {n} finite [x, y] rows")
+        signs = orientation_signs(X0)
+        if (signs == 0).any():
+            walls = ", ".join("".join(str(i + 1) for i in self._triples[t]) for t in np.nonzero(signs == 0)[0])
+            raise InvalidInput(f"the configuration lies on a wall (collinear: {walls}); move it off first")
+        src = atlas.index_of(encode(signs))
+        mov = tuple(range(n)) if movable is None else tuple(sorted(set(int(m) for m in movable)))
+        if not mov or mov[0] < 0 or mov[-1] >= n:
+            raise InvalidInput(f"movable points must be a non-empty subset of 1..{n}")
+        if not (np.isfinite(clearance) and clearance >= 0):
+            raise InvalidInput("clearance must be a finite number >= 0")
+        lo, hi = X0.min(axis=0), X0.max(axis=0)
+        scale = float(np.hypot(*(hi - lo)))
+        default_box = box is None
+        if box is None:
+            box = (lo[0] - scale, lo[1] - scale, hi[0] + scale, hi[1] + scale)
+        box = tuple(float(v) for v in box)
+        if len(box) != 4 or not np.isfinite(box).all() or not (box[0] < box[2] and box[1] < box[3]):
+            raise InvalidInput("the box is [[xmin, ymin], [xmax, ymax]] with xmin < xmax and ymin < ymax")
+        out = [i for i in range(n) if not (box[0] <= X0[i, 0] <= box[2] and box[1] <= X0[i, 1] <= box[3])]
+        if out:
+            raise InvalidInput("the box does not contain the points: " + ", ".join(
+                f"p{i + 1} = ({X0[i, 0]:g}, {X0[i, 1]:g})" for i in out))
+        targets = np.unique(np.asarray(list(targets), dtype=np.int64))
+        dist = self.distances(targets, mov)
+        shortest = dist[src]
+        if shortest < 0:
+            try:
+                atlas.shortest_path(src, targets, movable=mov)
+            except NoPath as exc:
+                raise NoPlan(str(exc), exc.reason) from None
+            raise NoPlan("no sequence of allowed wall crossings reaches the target", "unreachable")
+        if max_steps is not None and shortest > max_steps:
+            raise NoPlan(
+                f"the target needs at least {shortest} wall crossing{'s' if shortest != 1 else ''} with these "
+                f"movable points; max_steps is {max_steps}", "max-steps")
+        start_clear = relative_clearance(X0, scale)
+        fixed_ok = self._fixed_part(signs, mov)
+        cands = targets[np.asarray([fixed_ok(int(self.atlas.codes[t])) for t in targets.tolist()], dtype=bool)]
+        if cands.size <= _PRECHECK:
+            self._check_cells(X0, cands, mov)
+            if default_box and not self._cells_meet(X0, cands, mov, box):
+                box = self._widen(X0, box)
+                default_box = False
+        args = (self, X0, signs, src, targets, dist, mov, clearance, box, scale, max_steps, budget)
+        search = _Search(*args)
+        goal = search.run()
+        if goal is None and default_box:
+            # a needed cell may lie beyond the default box: retry where every cell reaches
+            box = self._widen(X0, box)
+            search = _Search(*args[:8], box, *args[9:11], max(budget - search.attempts, budget // 3))
+            goal = search.run()
+        if goal is None:
+            if cands.size > _PRECHECK:
+                self._check_cells(X0, cands, mov)
+            if len(mov) == 1:
+                self._explain_single(X0, cands, mov[0], box, clearance)
+            raise NoPlan(search.why(), "not-found")
+        return self._assemble(goal, X0, scale, shortest, start_clear, clearance, search.attempts)
+
+    def _fixed_part(self, signs, mov):
+        """code -> whether it agrees with ``signs`` on every triple without a movable point."""
+        t = n_triples(self.n)
+        mask = sum(1 << (t - 1 - q) for q, tri in enumerate(self._triples) if not set(tri) & set(mov))
+        want = encode(signs) & mask
+        return lambda code: (code & mask) == want
+
+    @staticmethod
+    def _widen(X0, box):
+        wide = far_box(X0)
+        return (min(box[0], wide[0]), min(box[1], wide[1]), max(box[2], wide[2]), max(box[3], wide[3]))
+
+    def _cells_meet(self, X0, cands, mov, box) -> bool:
+        """Whether some target's cells (lines through fixed pairs) all meet the box."""
+        for w in decode_many(self.atlas.codes[cands], self.n):
+            ok = True
+            for p in mov:
+                inc = incident(self.n, p)
+                among = [i for i, (_, u, v) in enumerate(inc) if u not in mov and v not in mov]
+                if among and not cell_exists(X0, p, [int(w[q]) for q, _, _ in inc], box, among=among):
+                    ok = False
+                    break
+            if ok:
+                return True
+        return False
+
+    def _check_cells(self, X0, cands, mov) -> None:
+        """NoPlan unless some target puts every movable point in a cell that the lines through
+        pairs of fixed points really have (exact; a necessary condition)."""
+        want = decode_many(self.atlas.codes[cands], self.n)
+        first = None
+        for w in want:
+            bad = None
+            for p in mov:
+                inc = incident(self.n, p)
+                among = [i for i, (_, u, v) in enumerate(inc) if u not in mov and v not in mov]
+                wp = [int(w[q]) for q, _, _ in inc]
+                if len(among) >= 2 and not cell_exists(X0, p, wp, None, among=among):
+                    bad = (p, wp, among)
+                    break
+            if bad is None:
+                return
+            first = first or bad
+        p, wp, among = first
+        fixed = [i for i in range(self.n) if i not in mov]
+        core = infeasible_core(X0, p, wp, among)
+        inc = incident(self.n, p)
+        names = ", ".join(f"d{''.join(str(i + 1) for i in self._triples[inc[c][0]])} {'>' if wp[c] > 0 else '<'} 0"
+                          for c in core)
+        what = "the target" if len(want) == 1 else "every member of the target state that keeps the fixed signs"
+        raise NoPlan(
+            f"with {', '.join(f'p{i + 1}' for i in fixed)} fixed where they are, {what} needs p{p + 1} in a cell "
+            f"that the lines through pairs of the fixed points do not bound: {names} cannot hold together",
+            "no-cell")
+
+    def _assemble(self, goal: _Node, X0, scale, shortest, start_clear, clearance, attempts) -> Plan:
+        chain = []
+        node = goal
+        while node.parent is not None:
+            chain.append(node)
+            node = node.parent
+        chain.reverse()
+        steps, waypoints, prev = [], [], X0
+        touched: set[int] = set()
+        for c in chain:
+            a, b = prev[c.move], c.X[c.move]
+            tri = mid = None
+            if c.pos >= 0:
+                tri = self._triples[c.pos]
+                mid = _middle(prev, c.X, c.move, tri)
+            steps.append(Step(c.move, (float(a[0]), float(a[1])), (float(b[0]), float(b[1])), tri, mid,
+                              int(self.atlas.codes[c.index])))
+            waypoints.append(c.X)
+            touched.add(c.move)
+            prev = c.X
+        clear = float(relative_clearance(np.stack(waypoints), scale).min()) if waypoints else float(start_clear.min())
+        dist = float(sum(np.hypot(s.end[0] - s.start[0], s.end[1] - s.start[1]) for s in steps))
+        warnings = []
+        low = [t for t in np.nonzero(start_clear < clearance)[0].tolist() if not touched.intersection(self._triples[t])]
+        if low:
+            names = ", ".join("d" + "".join(str(i + 1) for i in self._triples[t]) for t in low)
+            warnings.append(f"the plan moves no point of {names}, whose clearance in the start is already below "
+                            f"{clearance:g} (smallest {float(start_clear[low].min()):.3g}); every waypoint keeps it")
+        return Plan(steps, waypoints, shortest, clear, float(start_clear.min()), dist, attempts, warnings)
+
+    def _explain_single(self, X0, cands, p, box, clearance) -> None:
+        """NoPlan saying why point p alone cannot reach any target whose cell exists."""
+        inc = incident(self.n, p)
+        want = decode_many(self.atlas.codes[cands], self.n)
+        others = ", ".join(f"p{i + 1}" for i in range(self.n) if i != p)
+        what = "the target's signs" if len(cands) == 1 else "the signs of a member of the target state"
+        if not any(cell_exists(X0, p, [int(w[q]) for q, _, _ in inc], box) for w in want):
+            raise NoPlan(f"with {others} fixed where they are, every position of p{p + 1} with {what} lies "
+                         "outside the box", "bounds")
+        raise NoPlan(f"with {others} fixed where they are, no position of p{p + 1} with {what} (or on the way "
+                     f"there) keeps clearance {clearance:g} from every wall through it", "clearance")
+
+
+class _Search:
+    def __init__(self, planner, X0, signs, src, targets, dist, mov, clearance, box, scale, max_steps, budget):
+        self.p = planner
+        self.adj = planner.atlas._adj
+        self.edge_ok = planner.edges_for(mov)[1]
+        self.dist = dist
+        self.targets = set(targets.tolist())
+        self.mov = mov
+        self.required = clearance * (1 + _SLACK) + _SLACK
+        self.goal = max(clearance, DEFAULT_MARGIN) * (1 + _SLACK) + _SLACK
+        self.box, self.scale, self.max_steps, self.budget = box, scale, max_steps, budget
+        self.attempts = 0
+        self.best: dict = {}
+        self.root = _Node(X0, signs, src, 0, 0, None, -1, -1, 0)
+
+    def why(self) -> str:
+        out = f"no single-point plan found after {self.attempts} placements"
+        if self.attempts >= self.budget:
+            out += " (the search budget)"
+        extra = []
+        if self.required > 2 * _SLACK:
+            extra.append("clearance")
+        if self.max_steps is not None:
+            extra.append("max_steps")
+        if extra:
+            out += f"; a smaller {' or a larger '.join(extra)} may allow one"
+        return out
+
+    def run(self) -> _Node | None:
+        """A* (minimal crossings first) within a share of the budget, then a weighted search
+        (w = 4: towards the target greedily, not minimal) with what is left."""
+        root = self.root
+        if root.index in self.targets:
+            return root
+        found = self._search(1, self.attempts + max(1, self.budget // 3))
+        if found is None and self.attempts < self.budget:
+            self.best = {}
+            self.root = root = _Node(root.X, root.signs, root.index, 0, 0, None, -1, -1, 0)
+            found = self._search(4, self.budget)
+        return found
+
+    def _search(self, w: int, budget: int) -> _Node | None:
+        root = self.root
+        heap = [(w * self.dist[root.index], 0, 0, 0, 0, root)]
+        seq = 1
+        while heap and self.attempts < budget:
+            key, ng, st, _, phase, node = heapq.heappop(heap)
+            if not node.gens:
+                node.gens = [self._successors(node, 0), self._successors(node, 1)]
+            child = next(node.gens[phase], None)
+            if child is None:
+                if phase == 0:
+                    heapq.heappush(heap, (key + 1 + w, ng, st, seq, 1, node))
+                    seq += 1
+                continue
+            heapq.heappush(heap, (key, ng, st, seq, phase, node))
+            seq += 1
+            if child.index in self.targets:
+                return child
+            ck = child.g + w * self.dist[child.index]
+            heapq.heappush(heap, (ck, -child.g, child.steps, seq, 0, child))
+            seq += 1
+        return None
+
+    def _successors(self, node: _Node, phase: int):
+        d = self.dist[node.index]
+        want = d - 1 if phase == 0 else d + 1
+        order = sorted(self.mov, key=lambda m: (m != node.move, m))
+        for v, e in self.adj[node.index]:
+            if not self.edge_ok[e] or self.dist[v] != want:
+                continue
+            if self.max_steps is not None and node.steps + 1 + self.dist[v] > self.max_steps:
+                continue
+            pos = self.p._edge_pos[e]
+            tri = self.p._triples[pos]
+            for m in order:
+                if m in tri:
+                    child = self._place(node, m, pos, v)
+                    if child is not None:
+                        yield child
+        if phase == 1 or len(self.mov) < 2 or node.reps >= _MAX_REPOSITIONS:
+            return
+        if self.max_steps is not None and node.steps + 1 + d > self.max_steps:
+            return
+        for m in order:
+            if node.pos < 0 and m == node.move:
+                continue
+            child = self._place(node, m, -1, node.index)
+            if child is not None:
+                yield child
+
+    def _place(self, node: _Node, m: int, pos: int, v: int) -> _Node | None:
+        self.attempts += 1
+        expect = node.signs.copy()
+        if pos >= 0:
+            expect[pos] = -expect[pos]
+        inc = incident(self.p.n, m)
+        want = [int(expect[q]) for q, _, _ in inc]
+        X = node.X.copy()
+
+        def exact(y) -> bool:
+            X[m] = y
+            return bool((orientation_signs(X) == expect).all())
+
+        goal = self.goal if pos >= 0 else None
+        y = pick(node.X, m, want, self.box, self.scale, self.required, goal, exact)
+        if y is None:
+            return None
+        X[m] = y
+        if pos < 0 and (X[m] == node.X[m]).all():
+            return None
+        g = node.g + (pos >= 0)
+        # one movable point: its position inside a cell changes nothing that follows
+        key = v if len(self.mov) == 1 else X.tobytes()
+        if self.best.get(key, 1 << 30) <= g:
+            return None
+        self.best[key] = g
+        return _Node(X, expect, v, g, node.steps + 1, node, m, pos, 0 if pos >= 0 else node.reps + 1)
+
+
+def _middle(before, after, m: int, tri) -> int:
+    """The point of ``tri`` between the other two where m's segment crosses their line (-1 if it
+    passes through one of them): in floats when clearly decided, else exactly."""
+    u, v = [t for t in tri if t != m]
+    a, b = np.asarray(before, dtype=np.float64), np.asarray(after, dtype=np.float64)
+    pu, pv, x0, x1 = a[u], a[v], a[m], b[m]
+    d0 = (pv[0] - pu[0]) * (x0[1] - pu[1]) - (pv[1] - pu[1]) * (x0[0] - pu[0])
+    d1 = (pv[0] - pu[0]) * (x1[1] - pu[1]) - (pv[1] - pu[1]) * (x1[0] - pu[0])
+    if d0 != d1:
+        x = x0 + (d0 / (d0 - d1)) * (x1 - x0)
+        lam = float((x - pu) @ (pv - pu) / ((pv - pu) @ (pv - pu)))
+        if min(abs(lam), abs(lam - 1)) > 1e-6:
+            return m if 0 < lam < 1 else (u if lam < 0 else v)
+    return middle_exact(before, after, m, tri)
