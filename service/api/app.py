@@ -18,7 +18,7 @@ from .deps import StoreState
 from .docs import install_docs
 from .openapi import openapi_schema, operation_id
 from .problems import BodyLimit, install_handlers
-from .routers import classify, meta, mesh, pictures, states, strata, transitions
+from .routers import classify, meta, mesh, pictures, plans, states, strata, transitions
 from .settings import Settings
 from .validation import reject_duplicates
 
@@ -40,6 +40,7 @@ TAGS = [
     {"name": "classify", "description": "configurations of points -> sign vector, stratum, states"},
     {"name": "strata", "description": "a stratum by its signs, and its neighbours across walls"},
     {"name": "transitions", "description": "shortest sequences of wall crossings"},
+    {"name": "plans", "description": "single-point motion plans from a configuration to a target"},
     {"name": "states", "description": "states of a kind and their adjacency graph"},
     {"name": "mesh", "description": "the distribution of a mesh's vertices over states (m = 5, 6, 7)"},
     {"name": "pictures", "description": "zone maps, state graphs and distance heatmaps as SVG or PNG"},
@@ -74,7 +75,7 @@ def create_app(settings: Settings | None = None, service: Service | None = None)
     app.state.store = store
     install_handlers(app)
     install_docs(app)
-    for module in (classify, strata, transitions, states, mesh, pictures, meta):
+    for module in (classify, strata, transitions, plans, states, mesh, pictures, meta):
         app.include_router(module.router)
     app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)
     app.openapi = lambda: openapi_schema(app)

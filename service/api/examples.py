@@ -5,7 +5,7 @@ A test sends every example of the schema and expects a 2xx answer.
 
 from __future__ import annotations
 
-__all__ = ["CLASSIFY", "SIGNS", "TRANSITIONS", "N", "KIND", "MESH", "MESH_DISTANCE"]
+__all__ = ["CLASSIFY", "SIGNS", "TRANSITIONS", "N", "KIND", "MESH", "MESH_DISTANCE", "PLANS"]
 
 
 def _ex(summary: str, value, description: str = "") -> dict:
@@ -134,4 +134,25 @@ MESH_DISTANCE = {
             "kind": "sn",
         },
     )
+}
+
+_CLOTH = [[0, 0], [4, 0], [4, 3], [0, 3], [2, 1]]  # four corners and a mid point
+PLANS = {
+    "fold_corner": _ex(
+        "Fold corner 3 over the middle (only corner 3 is grasped)",
+        {"points": _CLOTH, "target": {"signs": "+++-+--+++"}, "movable": [3]},
+        "One step: p3 crosses the line p2 p4 (alignment 2-3-4) and every other point stays put.",
+    ),
+    "grasped_corners_to_a_state": _ex(
+        "Grasped corners 1 and 2 until p5 is in another S_n-state, on a 6 x 5 table",
+        {"points": _CLOTH, "target": {"state": "+++++++---", "kind": "sn"}, "movable": [1, 2],
+         "clearance": 0.02, "bounds": [[-1, -1], [5, 4]]},
+        "Every point placed keeps 2 % of the cloth's diagonal from every wall through it.",
+    ),
+    "softgym_rows": _ex(
+        "SoftGym particles (y up, rows x, y, z, inverse mass): turn the cloth over",
+        {"points": [[0, 0.01, 0, 1], [0.4, 0.01, 0, 1], [0.4, 0.01, -0.3, 1], [0, 0.01, -0.3, 1]],
+         "up": "y", "row_format": "xyzw", "target": {"signs": "----"}},
+        "Waypoints come back as rows of 4 in the input's frame; each moved point keeps its height y.",
+    ),
 }

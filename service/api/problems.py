@@ -17,7 +17,7 @@ from fastapi.responses import JSONResponse
 from pydantic import BaseModel, ConfigDict, Field
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from ..core.errors import ClothstrataError, CoincidentPoints, InvalidInput, InvalidSigns, NotRealisable
+from ..core.errors import ClothstrataError, CoincidentPoints, InvalidInput, InvalidSigns, NoPlan, NotRealisable
 from ..core.graph import NoPath, NotAStratum
 from ..ops import NotStored, PayloadTooLarge
 from ..store.errors import StoreError, StoreUnavailable
@@ -109,6 +109,15 @@ PROBLEMS = {
             "counts what the search could reach.",
         ),
         ProblemType(
+            "no-plan",
+            422,
+            "No motion plan",
+            "No single-point motion plan takes the configuration to the target under the given movable "
+            "points, box, clearance and step limit; `reason` is one of fixed-wall (the target needs a "
+            "fixed point to move), unreachable, no-cell (the fixed points' lines bound no cell the target "
+            "needs), bounds, clearance, max-steps and not-found (the search budget ran out).",
+        ),
+        ProblemType(
             "payload-too-large",
             413,
             "Payload too large",
@@ -173,6 +182,8 @@ def from_exception(exc: Exception) -> ProblemError:
         return ProblemError("store-unavailable", msg, reason=msg, kind="error")
     if isinstance(exc, PayloadTooLarge):
         return ProblemError("payload-too-large", msg)
+    if isinstance(exc, NoPlan):
+        return ProblemError("no-plan", msg, reason=exc.reason)
     if isinstance(exc, NoPath):
         return ProblemError("no-path", msg, reason=exc.reason, reachable=exc.reachable)
     if isinstance(exc, NotRealisable):

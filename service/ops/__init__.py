@@ -16,6 +16,7 @@ from .classify import ClassifyOps
 from .mesh import MeshOps
 from .meta import MetaOps
 from .pictures import PictureOps
+from .plans import PlanOps
 from .states import StateOps
 from .strata import StrataOps
 from .transitions import TransitionOps
@@ -23,7 +24,7 @@ from .transitions import TransitionOps
 __all__ = ["Service", "Limits", "NotStored", "PayloadTooLarge", "describe_kind"]
 
 
-class Service(StrataOps, ClassifyOps, TransitionOps, StateOps, PictureOps, MeshOps, MetaOps):
+class Service(StrataOps, ClassifyOps, TransitionOps, StateOps, PictureOps, MeshOps, MetaOps, PlanOps):
     """Every query over a set of stratifications (one per n), loaded once.
 
     A thin facade: each concern lives in its own module of :mod:`service.ops` as a mixin over

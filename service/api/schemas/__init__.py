@@ -20,6 +20,7 @@ from .mesh import (
 )
 from .meta import Live, Meta, Ready
 from .pictures import DistancesPictureRequest, ZonesPictureRequest
+from .plans import MotionPlan, PlanCrossing, PlanRequest, PlanStep, PlanTarget, PlanTargetState
 from .states import StateGraph, StateItem, StatesList
 from .strata import NeighborItem, Neighbors, Stratum
 from .transitions import (
@@ -72,6 +73,12 @@ __all__ = [
     "MeshDistance",
     "ZonesPictureRequest",
     "DistancesPictureRequest",
+    "PlanTarget",
+    "PlanRequest",
+    "PlanCrossing",
+    "PlanStep",
+    "PlanTargetState",
+    "MotionPlan",
     "Meta",
     "Live",
     "Ready",

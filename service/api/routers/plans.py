@@ -1,0 +1,64 @@
+"""POST /v1/plans/motion: single-point motion plans a robot can execute, from the real configuration."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Body
+
+from ..deps import ServiceDep
+from ..examples import PLANS
+from ..problems import responses
+from ..schemas import MotionPlan, PlanRequest
+from . import reply
+
+motion = APIRouter(prefix="/v1/plans", tags=["plans"])
+
+
+def _run(svc, body: PlanRequest) -> dict:
+    return svc.plan(
+        body.points,
+        body.target.model_dump(exclude_none=True),
+        movable=body.movable,
+        clearance=body.clearance,
+        bounds=body.bounds,
+        max_steps=body.max_steps,
+        normal=body.normal,
+        up=body.up,
+        row_format=body.row_format,
+    )
+
+
+@motion.post(
+    "/motion",
+    response_model=MotionPlan,
+    summary="Plan single-point moves from a configuration to a target stratum or state",
+    description=(
+        "Where `/v1/transitions/shortest` names sign vectors, this names motions: each step moves "
+        "**one** point (`move`, 1-based) along a straight segment `from` -> `to` while every other "
+        "point stands still, and crosses exactly one wall (`crosses.triple`, with `alignment` "
+        "`i-j-k`: p_j passes between p_i and p_k) or none (`reposition`: a move inside the point's "
+        "cell that opens a later crossing). `waypoints` are the full configurations after each "
+        "step, in the input's frame and row format; points not in `movable` stay bit for bit "
+        "where they are, and a moved 3D point keeps its height.\n\n"
+        "Moving p changes only the signs of the triples containing p, and each is linear along "
+        "the segment, so a step whose two ends differ in one sign crosses that wall exactly once "
+        "and no other: the plan is searched over the cells of the lines through pairs of the other "
+        "points, exactly (waypoints are short dyadic floats re-checked with exact signs). "
+        "`length` counts crossings; `minimal` is true when it equals `shortest`, the combinatorial "
+        "shortest length under the same `movable`.\n\n"
+        "Options: `clearance` (every point placed keeps this distance from every wall through it, "
+        "relative to the configuration's bounding-box diagonal), `bounds` (a box, in table "
+        "coordinates, that every point stays in), `max_steps`. When no plan exists the answer is "
+        "a 422 `no-plan` problem whose `reason` says why: fixed-wall (the target needs a fixed "
+        "point to move), no-cell (the lines through the fixed points bound no cell the target "
+        "needs), bounds, clearance, max-steps, unreachable or not-found."
+    ),
+    responses=responses(400, 404, 413, 422, 503),
+)
+def plan_motion(svc: ServiceDep, body: Annotated[PlanRequest, Body(openapi_examples=PLANS)]):
+    return reply(MotionPlan, _run(svc, body))
+
+
+router = APIRouter()
+router.include_router(motion)
