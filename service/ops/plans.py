@@ -12,6 +12,7 @@ from ..core.plan import DEFAULT_BUDGET, Plan, Planner
 from ..core.orientation import orientation_signs
 from ..core.signs import encode, n_triples
 from .base import NotStored, ServiceBase
+from .plan_draw import FORMATS, draw_plan
 
 __all__ = ["PlanOps"]
 
@@ -37,6 +38,7 @@ class PlanOps(ServiceBase):
         up: str | None = None,
         row_format: str | None = None,
         budget: int = DEFAULT_BUDGET,
+        _table: bool = False,
     ) -> dict:
         """A motion plan (see the API docs of ``POST /v1/plans/motion`` for the shapes).
 
@@ -73,7 +75,20 @@ class PlanOps(ServiceBase):
         if rows.shape[1] >= 3 and not isinstance(check_up(up, normal), str) and plan.steps:
             warnings.append("the waypoints are lifted from the table plane of a tilted normal in floats; "
                             "classify them again before relying on their exact signs")
-        return self._plan_body(atlas, plan, q, lift, target_state, warnings + plan.warnings)
+        body = self._plan_body(atlas, plan, q, lift, target_state, warnings + plan.warnings)
+        if _table:
+            return body, q, plan, mov
+        return body
+
+    def plan_picture(self, points, target: Mapping, *args, fmt: str = "svg", **kwargs) -> tuple[bytes, str]:
+        """(image bytes, media type) of a plan: :meth:`plan`'s arguments, ``fmt`` svg or png."""
+        if fmt not in FORMATS:
+            raise InvalidInput(f"format must be one of {', '.join(FORMATS)}; got {fmt!r}")
+        body, q, plan, mov = self.plan(points, target, *args, _table=True, **kwargs)
+        movable = range(body["n"]) if mov is None else mov
+        title = (f"{body['source']} -> {body['target']}: {body['length']} crossing"
+                 f"{'s' if body['length'] != 1 else ''} ({'minimal' if body['minimal'] else 'not proven minimal'})")
+        return draw_plan(q, plan.waypoints, plan.steps, movable, title, fmt), FORMATS[fmt]
 
     def _plan_targets(self, atlas, target: Mapping):
         n = atlas.n

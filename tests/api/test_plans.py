@@ -156,3 +156,45 @@ def test_bad_input(client, change, slug, detail):
     assert p["type"] == f"/problems/{slug}"
     if detail is not None:
         assert p["detail"] == detail
+
+
+# ---- the picture ----------------------------------------------------------------------------
+PICTURE = "/v1/pictures/plan"
+
+
+def _ids(svg: bytes) -> dict[str, list[str]]:
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring(svg)
+    out: dict[str, list[str]] = {}
+    for el in root.iter():
+        gid = el.get("id", "")
+        head, _, tail = gid.partition("-")
+        if head in ("point", "start", "move", "wall") and tail.isdigit():
+            out.setdefault(head, []).append(tail)
+    return out
+
+
+def test_plan_picture_svg_has_one_arrow_per_step(client):
+    req = {"points": CLOTH, "target": {"state": "+++++++---", "kind": "sn"}, "movable": [1, 2],
+           "clearance": 0.02, "bounds": [[-1, -1], [5, 4]]}
+    plan = client.post(URL, json=req).json()
+    r = client.post(PICTURE, json=req)
+    assert r.status_code == 200 and r.headers["content-type"] == "image/svg+xml"
+    ids = _ids(r.content)
+    k = len(plan["steps"])
+    assert sorted(ids["move"], key=int) == [str(i) for i in range(1, k + 1)]
+    assert sorted(ids["wall"], key=int) == [str(i + 1) for i, s in enumerate(plan["steps"]) if s["crosses"]]
+    assert sorted(ids["point"]) == ["1", "2", "3", "4", "5"]
+    assert sorted(ids["start"]) == sorted({str(s["move"]) for s in plan["steps"]})
+
+
+def test_plan_picture_png_and_errors(client):
+    req = {"points": CLOTH, "target": {"signs": "+++-+--+++"}, "movable": [3]}
+    r = client.post(PICTURE + "?format=png", json=req)
+    assert r.status_code == 200 and r.headers["content-type"] == "image/png"
+    assert r.content[:8] == b"\x89PNG\r\n\x1a\n"
+    r = client.post(PICTURE + "?format=gif", json=req)
+    assert r.status_code == 422 and r.json()["type"] == "/problems/invalid-request"
+    r = client.post(PICTURE, json={**req, "movable": [5]})
+    assert r.status_code == 422 and r.json()["reason"] == "fixed-wall"

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Body
+from fastapi import APIRouter, Body, Query
+from fastapi.responses import Response
 
 from ..deps import ServiceDep
 from ..examples import PLANS
@@ -15,8 +16,9 @@ from . import reply
 motion = APIRouter(prefix="/v1/plans", tags=["plans"])
 
 
-def _run(svc, body: PlanRequest) -> dict:
-    return svc.plan(
+def _run(svc, body: PlanRequest, picture: str | None = None):
+    call = svc.plan if picture is None else (lambda *a, **k: svc.plan_picture(*a, fmt=picture, **k))
+    return call(
         body.points,
         body.target.model_dump(exclude_none=True),
         movable=body.movable,
@@ -60,5 +62,34 @@ def plan_motion(svc: ServiceDep, body: Annotated[PlanRequest, Body(openapi_examp
     return reply(MotionPlan, _run(svc, body))
 
 
+pictures = APIRouter(prefix="/v1/pictures", tags=["pictures"])
+
+
+@pictures.post(
+    "/plan",
+    response_class=Response,
+    summary="Picture of a motion plan (SVG, or PNG with ?format=png)",
+    description=(
+        "The plan of `POST /v1/plans/motion` for the same body, drawn in table coordinates: the "
+        "points where they end (filled; fixed points grey), where moved points started (hollow), "
+        "one arrow per step (dashed for a reposition) labelled with its number and alignment, and "
+        "the line of each wall crossed, as it was when crossed (dotted red). In the SVG each "
+        "element has an id: `point-<i>`, `start-<i>`, `move-<k>`, `wall-<k>`."
+    ),
+    responses={
+        200: {"content": {"image/svg+xml": {}, "image/png": {}}, "description": "the picture"},
+        **responses(400, 404, 413, 422, 503),
+    },
+)
+def plan_picture(
+    svc: ServiceDep,
+    body: Annotated[PlanRequest, Body(openapi_examples=PLANS)],
+    format: Annotated[str, Query(pattern="^(svg|png)$", description="svg (default) or png")] = "svg",
+):
+    content, media_type = _run(svc, body, picture=format)
+    return Response(content, media_type=media_type)
+
+
 router = APIRouter()
 router.include_router(motion)
+router.include_router(pictures)
