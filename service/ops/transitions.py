@@ -87,7 +87,27 @@ class TransitionOps(ServiceBase):
             "target_state": {"kind": tgt_state[0], "label": self._signs(tgt_state[1], n)} if tgt_state else None,
             "length": path.length,
             **body,
+            "plan": self._plan_link(source, body, kind, tgt_state, movable, n),
         }
+
+    def _plan_link(self, source: Mapping, body: dict, kind, tgt_state, movable, n: int) -> dict | None:
+        """The execute-ready request of POST /v1/plans/motion for this transition: single-point
+        moves from the source configuration (only when the source was given as points)."""
+        if source.get("points") is None:
+            return None
+        if tgt_state is not None:
+            target = {"state": self._signs(tgt_state[1], n), "kind": tgt_state[0]}
+        elif kind is not None:
+            target = {"state": body["path"][-1]["signs"], "kind": kind}
+        else:
+            target = {"signs": body["path"][-1]["signs"]}
+        req = {"points": source["points"], "target": target}
+        if movable is not None:
+            req["movable"] = sorted(set(movable))
+        for key in ("up", "normal", "row_format"):
+            if source.get(key) is not None:
+                req[key] = source[key]
+        return {"href": "/v1/plans/motion", "method": "POST", "body": req}
 
     def _avoided(self, atlas: Atlas, kind: str | None, avoid: Sequence[str], states: Sequence[Mapping]) -> list[int]:
         """Node indices (strata, or states of ``kind``) that a path may not visit."""

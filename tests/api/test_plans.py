@@ -80,11 +80,19 @@ def test_state_target_with_grasped_corners_clearance_and_bounds(client, svc):
         assert all(-1 <= x <= 5 and -1 <= y <= 4 for x, y in w)
 
 
-def test_transitions_agree_on_the_shortest_length(client):
-    req = {"source": {"points": CLOTH}, "target": {"state": "+++++++---", "kind": "sn"}, "movable": [1, 2]}
+def test_transitions_link_to_an_executable_plan(client, svc):
+    req = {"source": {"points": CLOTH}, "target": {"state": "+++++++---", "kind": "sn"}, "movable": [2, 1]}
     t = client.post("/v1/transitions/shortest", json=req).json()
-    p = client.post(URL, json={"points": CLOTH, "target": {"state": "+++++++---", "kind": "sn"}, "movable": [1, 2]}).json()
-    assert p["shortest"] == t["length"]
+    assert t["plan"] == {"href": "/v1/plans/motion", "method": "POST", "body": {
+        "points": [[float(x) for x in p] for p in CLOTH], "target": {"state": "+++++++---", "kind": "sn"},
+        "movable": [1, 2]}}
+    p = client.post(t["plan"]["href"], json=t["plan"]["body"]).json()
+    members = svc.atlas(5).members("sn", encode(from_string("+++++++---")))
+    _verify(p, CLOTH, [1, 2], svc.atlas(5).codes[members])
+    assert p["shortest"] == t["length"] and p["minimal"]
+    t = client.post("/v1/transitions/shortest", json={"source": {"points": CLOTH}, "target": {"signs": "----------"}}).json()
+    assert t["plan"]["body"]["target"] == {"signs": "----------"} and "movable" not in t["plan"]["body"]
+    assert client.post(t["plan"]["href"], json=t["plan"]["body"]).json()["length"] == t["length"]
 
 
 def test_3d_points_keep_their_height(client):
@@ -198,3 +206,14 @@ def test_plan_picture_png_and_errors(client):
     assert r.status_code == 422 and r.json()["type"] == "/problems/invalid-request"
     r = client.post(PICTURE, json={**req, "movable": [5]})
     assert r.status_code == 422 and r.json()["reason"] == "fixed-wall"
+
+
+def test_the_readme_robot_loop_runs(api_store_n6, capsys):
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    start = text.index("```python", text.index("A robot loop:")) + len("```python")
+    code = text[start : text.index("```", start)].replace("data/clothstrata.sqlite", str(api_store_n6))
+    exec(compile(code, "README.md", "exec"), {})
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[-1] == "------+-++ ++++++++++" and lines[-2].endswith("; 0 crossings to go")

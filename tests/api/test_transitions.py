@@ -26,6 +26,7 @@ def test_flip_over_four_points(client):
         "source": "++++",
         "target": "----",
         "target_state": None,
+        "plan": None,
         "length": 4,
         "path": [
             {"signs": "++++", "crossed": None},

@@ -34,7 +34,10 @@ router = APIRouter(prefix="/v1/transitions", tags=["transitions"])
         "visit) and `avoid_states` (every stratum of these states, e.g. the S_n-state of strata with "
         "two points inside the hull). Note that avoiding all internal strata leaves no path at all: "
         "any wall crossing out of convex position puts a point inside the hull of the others. "
-        "When no path exists the answer is a 422 `no-path` problem whose `reason` says why."
+        "When no path exists the answer is a 422 `no-path` problem whose `reason` says why.\n\n"
+        "To execute it: with the source given as `points`, `plan` holds the request of "
+        "`POST /v1/plans/motion` (`href`, `method`, `body`) whose answer names the motions: which "
+        "point to move, from where to where, leaving the points not in `movable` where they are."
     ),
     responses=responses(
         400, 404, 413, 415, 422, 503,

@@ -6,7 +6,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from .common import InPlane, Row, Signs, Strict, StrictInt, check_rows
 
-__all__ = ["SourceSpec", "TargetSpec", "StateRef", "TransitionRequest", "Crossing", "PathStep", "TargetState", "Transition"]
+__all__ = ["SourceSpec", "TargetSpec", "StateRef", "TransitionRequest", "Crossing", "PathStep", "TargetState", "Transition", "PlanLink"]
 
 
 class SourceSpec(InPlane):
@@ -85,6 +85,12 @@ class TargetState(BaseModel):
     label: str
 
 
+class PlanLink(BaseModel):
+    href: str
+    method: str
+    body: dict
+
+
 class Transition(BaseModel):
     n: int
     over: str
@@ -93,3 +99,8 @@ class Transition(BaseModel):
     target_state: TargetState | None = Field(description="the target state, when the target was given as one")
     length: int
     path: list[PathStep]
+    plan: PlanLink | None = Field(
+        default=None,
+        description="when the source is given as points: the execute-ready request of POST /v1/plans/motion "
+        "(`href`, `method`, `body`), whose answer says which point to move, from where to where, step by step",
+    )
