@@ -84,6 +84,38 @@ def internal_mask(codes: np.ndarray, n: int) -> np.ndarray:
     return (minus[:, quads].sum(axis=2) % 2 == 1).any(axis=1)
 
 
+#: up to this many strata the adjacency is also kept as Python lists (fastest searches)
+_LIST_MAX = 100_000
+
+
+def _csr(edge_a, edge_b, size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(indptr, neighbour, edge) of the undirected graph, neighbours ascending; int32 rows."""
+    ea = np.asarray(edge_a, dtype=np.int64)
+    eb = np.asarray(edge_b, dtype=np.int64)
+    src = np.concatenate([ea, eb])
+    dst = np.concatenate([eb, ea])
+    order = np.argsort(src * max(size, 1) + dst, kind="stable")
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(src, minlength=size))]).astype(np.int64)
+    eid = np.concatenate([np.arange(ea.size), np.arange(ea.size)])
+    return indptr, dst[order].astype(np.int32), eid[order].astype(np.int32)
+
+
+class _CsrRows:
+    """``rows[u]``: the (neighbour, edge) pairs of stratum u, read from the CSR arrays."""
+
+    __slots__ = ("indptr", "nbr", "edge")
+
+    def __init__(self, indptr: np.ndarray, nbr: np.ndarray, edge: np.ndarray):
+        self.indptr, self.nbr, self.edge = indptr, nbr, edge
+
+    def __len__(self) -> int:
+        return self.indptr.size - 1
+
+    def __getitem__(self, u: int) -> list[tuple[int, int]]:
+        lo, hi = int(self.indptr[u]), int(self.indptr[u + 1])
+        return list(zip(self.nbr[lo:hi].tolist(), self.edge[lo:hi].tolist()))
+
+
 @dataclass(frozen=True)
 class Neighbor:
     """One adjacency seen from a stratum: the other stratum and the wall between them."""
@@ -127,22 +159,16 @@ class Atlas:
             raise InvalidInput("stratification codes must be strictly ascending")
         self.codes = codes
         self._triples = np.asarray(triples(self.n), dtype=np.int64).reshape(-1, 3)
-        ea = np.asarray(strat.edge_a, dtype=np.int64)
-        eb = np.asarray(strat.edge_b, dtype=np.int64)
-        src = np.concatenate([ea, eb])
-        dst = np.concatenate([eb, ea])
-        eid = np.concatenate([np.arange(ea.size), np.arange(ea.size)])
-        order = np.lexsort((dst, src))
-        self._indptr = np.concatenate([[0], np.cumsum(np.bincount(src, minlength=codes.size))])
-        self._nbr = dst[order]
-        self._nbr_edge = eid[order]
-        # plain Python lists for the search loops
-        bounds = self._indptr.tolist()
-        nbr, nbr_edge = self._nbr.tolist(), self._nbr_edge.tolist()
-        self._adj = [
-            list(zip(nbr[bounds[s] : bounds[s + 1]], nbr_edge[bounds[s] : bounds[s + 1]]))
-            for s in range(codes.size)
-        ]
+        self._indptr, self._nbr, self._nbr_edge = _csr(strat.edge_a, strat.edge_b, codes.size)
+        if codes.size <= _LIST_MAX:  # plain Python lists for the search loops
+            bounds = self._indptr.tolist()
+            nbr, nbr_edge = self._nbr.tolist(), self._nbr_edge.tolist()
+            self._adj = [
+                list(zip(nbr[bounds[s] : bounds[s + 1]], nbr_edge[bounds[s] : bounds[s + 1]]))
+                for s in range(codes.size)
+            ]
+        else:  # n = 7: ~10^7 (neighbour, edge) pairs would take gigabytes as Python objects
+            self._adj = _CsrRows(self._indptr, self._nbr, self._nbr_edge)
         self._code_list = codes.tolist()
         self._edge_points = self._triples[np.asarray(strat.edge_triple, dtype=np.int64)]
 

@@ -59,3 +59,49 @@ def test_walls_of_an_orbit_certify_its_members_flips(n7_orbits, pool, k):
     check_walls(codes, lo, hi, pos, mids, w, 7)
     s = decode_many(codes[a], 7)
     assert (integer_signs(np.asarray(w)) == np.where(np.arange(35) == pos[:, None], 0, s)).all()
+
+
+def test_random_and_near_degenerate_configurations_are_enumerated(n7_orbits):
+    codes = n7_orbits[0]
+    rng = np.random.default_rng(11)
+    P = rng.uniform(-1, 1, size=(3000, 7, 2))
+    near = P.copy()
+    t = rng.uniform(-2, 2, size=(3000, 1))
+    near[:, 6] = (1 - t) * near[:, 0] + t * near[:, 1] + rng.normal(scale=1e-9, size=(3000, 2))
+    from service.core.orientation import orientation_signs
+
+    for conf in (P, near):
+        s = np.stack([orientation_signs(c) for c in conf])
+        s = s[(s != 0).all(axis=1)]
+        assert len(s) > 2900
+        assert np.isin(encode_many(s), codes).all()
+
+
+def test_one_point_moves_cross_one_wall_at_a_time(n7_orbits):
+    """Sliding p7 along a segment: consecutive strata differ in exactly one sign of a triple
+    containing p7, and both are strata (so the flip is a candidate the build certifies)."""
+    from service.core.orientation import orientation_signs
+
+    codes = n7_orbits[0]
+    rng = np.random.default_rng(5)
+    crossings = 0
+    for _ in range(200):
+        P = rng.uniform(-1, 1, size=(7, 2))
+        Q = rng.uniform(-1, 1, size=2)
+        line = [(j, k) for k in range(6) for j in range(k)]
+        f = lambda x, j, k: (P[k, 0] - P[j, 0]) * (x[1] - P[j, 1]) - (P[k, 1] - P[j, 1]) * (x[0] - P[j, 0])  # noqa: E731
+        ts = sorted(f(P[6], j, k) / (f(P[6], j, k) - f(Q, j, k)) for j, k in line if (f(P[6], j, k) > 0) != (f(Q, j, k) > 0))
+        if not ts or (len(ts) > 1 and np.min(np.diff(ts)) < 1e-6):
+            continue
+        mids = [ts[0] / 2] + [(x + y) / 2 for x, y in zip(ts, ts[1:])] + [(ts[-1] + 1) / 2]
+        seq = []
+        for t in mids:
+            C = P.copy()
+            C[6] = (1 - t) * P[6] + t * Q
+            seq.append(int(encode_many(orientation_signs(C)[None])[0]))
+        assert np.isin(seq, codes).all()
+        for u, v in zip(seq, seq[1:]):
+            d = u ^ v
+            assert d.bit_count() == 1 and 6 in triples(7)[34 - (d.bit_length() - 1)]
+            crossings += 1
+    assert crossings > 300

@@ -1,0 +1,227 @@
+"""Benchmark and on-demand check (not a test) of the n = 7 store.
+
+    python benchmarks/bench_n7.py --database-url STORE [--build] [--samples 20000] [--queries 300]
+
+``--build`` first runs ``build_store(STORE, n_max=7)`` (what ``clothstrata build --n-max 7``
+runs; run it under ``/usr/bin/time -v`` for the peak memory). Then, in one process:
+
+1. opens the store as the server does (``Service.from_store``: schema, counts, content sha256,
+   every n loaded) and reports the time and the resident memory;
+2. checks the n = 7 stratification by routes independent of the build:
+   - every n = 7 stratum restricts, on each of its 7 six-point subsets, to a stored n = 6
+     stratum;
+   - random configurations (uniform, and near-degenerate: one point within 1e-9 of the line
+     through two others) classify into stored strata;
+   - moving one point of a random configuration along a segment crosses walls one at a time;
+     consecutive strata along it must be stored neighbours through exactly that triple;
+   - the S_7 orbit count by Burnside's lemma equals the stored S_n-state count;
+3. times classify, neighbours and shortest transitions (to a stratum and to a state) for
+   n = 6 and n = 7 side by side, and prints the ratios (target: n = 7 within 2x of n = 6).
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import sys
+import time
+from itertools import permutations
+from math import comb, factorial
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from service.core.orientation import orientation_signs  # noqa: E402
+from service.core.signs import decode_many, encode_many, to_string, triples  # noqa: E402
+from service.core.symmetry import act_many  # noqa: E402
+
+
+def rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def current_rss_mb() -> float:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def check_restrictions(a7, a6) -> int:
+    signs = decode_many(a7.codes, 7)
+    shift = comb(7, 3) - comb(6, 3)
+    for d in range(7):
+        perm = tuple([x for x in range(7) if x != d] + [d])
+        sub = encode_many(act_many(perm, signs)) >> shift
+        if (a6.indices_of(sub) < 0).any():
+            raise SystemExit(f"FAIL: deleting p{d + 1} gives a sign vector that is no stored n = 6 stratum")
+    return 7 * a7.n_strata
+
+
+def check_random(svc, a7, rng, samples: int) -> tuple[int, int]:
+    P = rng.uniform(-1, 1, size=(samples, 7, 2))
+    near = P.copy()
+    i, j, k = (rng.integers(0, 7, size=(3, samples)))
+    ok = (i != j) & (j != k) & (i != k)
+    t = rng.uniform(-2, 2, size=samples)
+    near[np.arange(samples), k] = (1 - t)[:, None] * near[np.arange(samples), i] + t[:, None] * near[np.arange(samples), j]
+    near[np.arange(samples), k] += rng.normal(scale=1e-9, size=(samples, 2))
+    near = near[ok]
+    landed = 0
+    for conf in (P, near):
+        s = np.stack([orientation_signs(c) for c in conf])
+        general = (s != 0).all(axis=1)
+        idx = a7.indices_of(encode_many(s[general]))
+        if (idx < 0).any():
+            raise SystemExit("FAIL: a random configuration's signs are no stored n = 7 stratum")
+        landed += int(general.sum())
+    return landed, int(len(P) + len(near))
+
+
+def check_perturbations(a7, rng, samples: int) -> int:
+    """Move one point along a segment; every single wall crossing is a stored adjacency."""
+    T = triples(7)
+    pos_of = {t: p for p, t in enumerate(T)}
+    checked = 0
+    for _ in range(samples):
+        P = rng.uniform(-1, 1, size=(7, 2))
+        m = int(rng.integers(0, 7))
+        Q = rng.uniform(-1, 1, size=2)
+        # d_{m j k}(t) is affine in t: the crossing parameters of the lines through pairs j, k
+        others = [(j, k) for j in range(7) for k in range(j + 1, 7) if m not in (j, k)]
+        ts = []
+        for j, k in others:
+            a, b = P[j], P[k]
+            f = lambda x: (b[0] - a[0]) * (x[1] - a[1]) - (b[1] - a[1]) * (x[0] - a[0])  # noqa: E731
+            f0, f1 = f(P[m]), f(Q)
+            if (f0 > 0) != (f1 > 0):
+                ts.append(f0 / (f0 - f1))
+        ts = sorted(ts)
+        if len(ts) < 1 or (len(ts) > 1 and np.min(np.diff(ts)) < 1e-6):
+            continue
+        mids = [ts[0] / 2] + [(x + y) / 2 for x, y in zip(ts, ts[1:])] + [(ts[-1] + 1) / 2]
+        codes = []
+        for t in mids:
+            C = P.copy()
+            C[m] = (1 - t) * P[m] + t * Q
+            s = orientation_signs(C)
+            if (s == 0).any():
+                break
+            codes.append(int(encode_many(s[None])[0]))
+        else:
+            idx = a7.indices_of(np.asarray(codes))
+            if (idx < 0).any():
+                raise SystemExit("FAIL: a perturbed configuration is no stored stratum")
+            for u, v in zip(idx.tolist(), idx[1:].tolist()):
+                diff = int(a7.codes[u]) ^ int(a7.codes[v])
+                pos = 34 - (diff.bit_length() - 1)
+                nbrs = {(nb.index, nb.triple) for nb in a7.neighbors(u)}
+                if diff.bit_count() != 1 or (v, T[pos]) not in nbrs or m not in T[pos]:
+                    raise SystemExit("FAIL: one wall crossing is not a stored adjacency through its triple")
+                assert pos_of[T[pos]] == pos
+                checked += 1
+    return checked
+
+
+def burnside(a7) -> int:
+    signs = decode_many(a7.codes, 7)
+    classes: dict = {}
+    for p in permutations(range(7)):
+        seen, cyc = set(), []
+        for x in range(7):
+            if x in seen:
+                continue
+            k, y = 0, x
+            while y not in seen:
+                seen.add(y)
+                y, k = p[y], k + 1
+            cyc.append(k)
+        key = tuple(sorted(cyc))
+        classes.setdefault(key, [p, 0])[1] += 1
+    fixed = 0
+    for p, size in classes.values():
+        fixed += size * int((act_many(p, signs) == signs).all(axis=1).sum())
+    return fixed // factorial(7)
+
+
+def timed(f, args_list) -> float:
+    t0 = time.perf_counter()
+    for a in args_list:
+        f(*a)
+    return (time.perf_counter() - t0) / len(args_list) * 1e3
+
+
+def latency(svc, rng, queries: int) -> None:
+    rows = []
+    for n in (6, 7):
+        a = svc.atlas(n)
+        pts = [rng.uniform(-1, 1, size=(n, 2)).tolist() for _ in range(queries)]
+        signs = [to_string(decode_many(a.codes[[i]], n)[0]) for i in rng.integers(0, a.n_strata, size=queries)]
+        pairs = [({"signs": s}, {"signs": to_string(decode_many(a.codes[[j]], n)[0])})
+                 for s, j in zip(signs, rng.integers(0, a.n_strata, size=queries))]
+        sn = a.state_labels("sn")
+        to_state = [({"signs": s}, {"state": to_string(decode_many(sn[[k]], n)[0]), "kind": "sn"})
+                    for s, k in zip(signs, rng.integers(0, sn.size, size=queries))]
+        svc.shortest(*pairs[0])  # warm caches
+        rows.append((
+            n,
+            timed(svc.classify, [(p,) for p in pts]),
+            timed(svc.neighbors, [(s,) for s in signs]),
+            timed(svc.shortest, pairs),
+            timed(svc.shortest, to_state),
+        ))
+    print(f"{'':>4}  {'classify':>10}  {'neighbours':>10}  {'shortest':>10}  {'to sn state':>11}   (ms per query)")
+    for n, *v in rows:
+        print(f"n={n:<2}  " + "  ".join(f"{x:>10.3f}" for x in v[:3]) + f"  {v[3]:>11.3f}")
+    r = [b / a for a, b in zip(rows[0][1:], rows[1][1:])]
+    print("n7/n6 " + "  ".join(f"{x:>9.2f}x" for x in r[:3]) + f"  {r[3]:>10.2f}x   (target <= 2x)")
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--database-url", required=True)
+    p.add_argument("--build", action="store_true")
+    p.add_argument("--samples", type=int, default=20000)
+    p.add_argument("--queries", type=int, default=200)
+    p.add_argument("--seed", type=int, default=7)
+    a = p.parse_args(argv)
+    if a.build:
+        from service.store.build import build_store
+
+        t0 = time.perf_counter()
+        info = build_store(a.database_url, n_max=7)
+        print(f"build n <= 7: {time.perf_counter() - t0:.1f} s, timings {info['timings']}")
+    from service.ops import Service
+
+    path = Path(a.database_url)
+    if path.exists():
+        print(f"store file: {path.stat().st_size / 1e6:.1f} MB")
+    base = current_rss_mb()
+    t0 = time.perf_counter()
+    svc = Service.from_store(a.database_url)
+    a7 = svc.atlas(7)
+    print(f"ready (open, verify counts + sha256, load n = 3..7): {time.perf_counter() - t0:.2f} s, "
+          f"RSS {current_rss_mb():.0f} MB (python + imports before: {base:.0f} MB)")
+    rng = np.random.default_rng(a.seed)
+    c = svc.build_info["counts"]["7"]
+    print(f"n = 7: {c['strata']} strata, {c['adjacencies']} adjacencies, degree set {c['degree_set']}, "
+          f"states {c['states']}")
+    t0 = time.perf_counter()
+    print(f"restrictions: {check_restrictions(a7, svc.atlas(6))} six-point restrictions are stored n = 6 strata")
+    landed, total = check_random(svc, a7, rng, a.samples)
+    print(f"random + near-degenerate: {landed} of {total} in general position, all in stored strata")
+    print(f"one-point perturbations: {check_perturbations(a7, rng, a.samples // 20)} wall crossings, all stored adjacencies")
+    orbits = burnside(a7)
+    if orbits != c["states"]["sn"]:
+        raise SystemExit(f"FAIL: Burnside gives {orbits} S_7 orbits, the store {c['states']['sn']} S_n-states")
+    print(f"Burnside: {orbits} S_7 orbits = stored S_n-states  (checks {time.perf_counter() - t0:.1f} s)")
+    latency(svc, rng, a.queries)
+    print(f"peak RSS of this process: {rss_mb():.0f} MB")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
