@@ -26,7 +26,7 @@ import numpy as np
 from .chirotope import relation_tables
 from .errors import InvalidInput
 
-__all__ = ["enumerate_strata", "flip_candidates", "ENUMERATE_N_MAX"]
+__all__ = ["enumerate_strata", "flip_candidates", "relations_hold", "ENUMERATE_N_MAX"]
 
 #: largest n enumerated (n = 8 would hold ~2.6e8 strata: beyond what a store keeps in memory)
 ENUMERATE_N_MAX = 7
@@ -89,6 +89,27 @@ def _strata(n: int) -> np.ndarray:
     for t, c in enumerate(cols):
         out |= c.astype(np.int64) << (T - 1 - t)
     return out
+
+
+@lru_cache(maxsize=None)
+def _all_relations(n: int):
+    pos4, coef4, _, pos5, coef5, _, _ = relation_tables(n)
+    rel = [(tuple((x,) for x in p), tuple(int(k < 0) for k in c)) for p, c in zip(pos4.tolist(), coef4.tolist())]
+    rel += [
+        (tuple((int(u), int(v)) for u, v in p), tuple(int(k < 0) for k in c))
+        for p, c in zip(pos5.tolist(), coef5.tolist())
+    ]
+    return tuple(rel)
+
+
+def relations_hold(codes: np.ndarray, n: int) -> np.ndarray:
+    """(S,) bool: which uniform sign vectors (codes) pass every 4-point and Grassmann-Pluecker
+    relation of n points (the same test as ``chirotope.valid_mask``, on bit columns)."""
+    codes = np.asarray(codes, dtype=np.int64)
+    T = comb(n, 3)
+    cols = [((codes >> (T - 1 - t)) & 1).astype(np.uint8) for t in range(T)]
+    bad = _broken_rows(cols, _all_relations(n))
+    return np.ones(codes.shape, dtype=bool) if bad is None else bad == 0
 
 
 def enumerate_strata(n: int) -> np.ndarray:

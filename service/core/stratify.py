@@ -19,7 +19,7 @@ from typing import Callable
 import numpy as np
 
 from .chirotope import valid_mask
-from .enumerate import enumerate_strata, flip_candidates
+from .enumerate import enumerate_strata, flip_candidates, relations_hold
 from .errors import InvalidInput, WitnessError
 from .cells import grow_pool
 from .model import Stratification, Transported
@@ -236,7 +236,6 @@ def verify_stratification(s: Stratification) -> None:
     if not (np.diff(s.codes) > 0).all():
         raise WitnessError(f"n={n}: stratum codes are not strictly ascending")
     check_strata(s.codes, s.witnesses, n)
-    for lo in range(0, s.n_strata, 100_000):
-        if not valid_mask(decode_many(s.codes[lo : lo + 100_000], n), n).all():
-            raise WitnessError(f"n={n}: a stratum breaks a 4- or 5-point relation")
+    if not relations_hold(s.codes, n).all():
+        raise WitnessError(f"n={n}: a stratum breaks a 4- or 5-point relation")
     check_walls(s.codes, s.edge_a, s.edge_b, s.edge_triple, s.edge_middle, s.edge_witness, n)

@@ -143,6 +143,29 @@ def middle_point(witness: np.ndarray, triple: tuple[int, int, int]) -> int:
     return triple[order[1]]
 
 
+def _mismatch(w: np.ndarray, codes: np.ndarray, n: int, zero: np.ndarray | None = None) -> np.ndarray:
+    """(N,) bool: rows of integer configurations w (N, n, 2) whose exact signs differ from the
+    sign vectors ``codes`` (with a 0 at ``zero[r]`` when given). One determinant column per
+    triple in int64 when every |coordinate| < 2**30 (no overflow), Python integers otherwise."""
+    if w.size and int(np.abs(w).max()) >= 2**30:
+        expect = decode_many(codes, n)
+        if zero is not None:
+            expect[np.arange(len(codes)), zero] = 0
+        return ~(integer_signs(w) == expect).all(axis=1)
+    x = np.ascontiguousarray(w[..., 0], dtype=np.int64)
+    y = np.ascontiguousarray(w[..., 1], dtype=np.int64)
+    T = len(triples(n))
+    bad = np.zeros(len(codes), dtype=bool)
+    for t, (i, j, k) in enumerate(triples(n)):
+        xi, xj, yi, yj = x[:, i] - x[:, k], x[:, j] - x[:, k], y[:, i] - y[:, k], y[:, j] - y[:, k]
+        d = np.sign(xi * yj - yi * xj)
+        expect = 1 - 2 * ((codes >> (T - 1 - t)) & 1)
+        if zero is not None:
+            expect = np.where(zero == t, 0, expect)
+        bad |= d != expect
+    return bad
+
+
 def check_strata(codes: np.ndarray, witnesses, n: int) -> None:
     """WitnessError unless every witness realises exactly its stratum (exact integers).
 
@@ -150,9 +173,10 @@ def check_strata(codes: np.ndarray, witnesses, n: int) -> None:
     blocks so that memory stays bounded for n = 7."""
     if len(witnesses) != len(codes):
         raise WitnessError(f"n={n}: {len(witnesses)} stratum witnesses for {len(codes)} strata")
+    codes = np.asarray(codes, dtype=np.int64)
     for lo, hi, w in blocks(witnesses):
         _check_range(w, "stratum", n)
-        bad = np.nonzero(~(integer_signs(w) == decode_many(codes[lo:hi], n)).all(axis=1))[0]
+        bad = np.nonzero(_mismatch(w, codes[lo:hi], n))[0]
         if len(bad):
             raise WitnessError(
                 f"n={n}: the witness of stratum {int(codes[lo + bad[0]])} does not realise it "
@@ -165,6 +189,7 @@ def check_walls(codes, a, b, pos, middle, walls, n: int) -> None:
     other sign as in both strata, the strata differ only there (a < b), and the middle point
     lies strictly between the other two. Vectorised, exact integers, in blocks."""
     a, b, pos, middle = (np.asarray(x, dtype=np.int64) for x in (a, b, pos, middle))
+    codes = np.asarray(codes, dtype=np.int64)
     if len(walls) != len(a):
         raise WitnessError(f"n={n}: {len(walls)} wall witnesses for {len(a)} adjacencies")
     if len(a) == 0:
@@ -178,16 +203,14 @@ def check_walls(codes, a, b, pos, middle, walls, n: int) -> None:
     for lo, hi, w in blocks(walls):
         _check_range(w, "wall", n)
         ab, pb, mb = a[lo:hi], pos[lo:hi], middle[lo:hi]
-        expect = decode_many(codes[ab], n)
-        rows = np.arange(hi - lo)
-        expect[rows, pb] = 0
-        bad = np.nonzero(~(integer_signs(w) == expect).all(axis=1))[0]
+        bad = np.nonzero(_mismatch(w, codes[ab], n, zero=pb))[0]
         if len(bad):
             x = int(bad[0])
             raise WitnessError(
                 f"n={n}: the wall witness between strata {int(codes[ab[x]])} and "
                 f"{int(codes[b[lo + x]])} does not check"
             )
+        rows = np.arange(hi - lo)
         tri = tri_all[pb]
         is_mid = tri == mb[:, None]
         if not is_mid.any(axis=1).all():

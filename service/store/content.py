@@ -307,7 +307,8 @@ def counts_of(strats: dict[int, Stratification]) -> dict[str, dict]:
         kinds = kinds_of(s)
         n_state_adj = 0
         for kind in kinds:
-            lab = np.asarray(s.states[kind], dtype=np.int64)
+            # state numbers, not label codes: codes of n = 7 overflow the pair key
+            lab = np.unique(np.asarray(s.states[kind], dtype=np.int64), return_inverse=True)[1].reshape(-1)
             if s.n_edges:
                 pa, pb = lab[s.edge_a], lab[s.edge_b]
                 n_state_adj += _pair_counts(np.minimum(pa, pb), np.maximum(pa, pb))[2].shape[0]

@@ -102,3 +102,12 @@ def test_flip_candidates_differ_in_one_sign(strata):
 def test_out_of_range(n):
     with pytest.raises(InvalidInput):
         enumerate_strata(n)
+
+
+def test_relations_hold_agrees_with_valid_mask():
+    from service.core.enumerate import relations_hold
+
+    rng = np.random.default_rng(3)
+    codes = rng.integers(0, 1 << 20, size=20000)
+    assert np.array_equal(relations_hold(codes, 6), valid_mask(decode_many(codes, 6), 6))
+    assert relations_hold(enumerate_strata(6), 6).all()
