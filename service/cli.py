@@ -235,6 +235,15 @@ def _cmd_tables(args) -> int:
     return 0
 
 
+def _rows(witnesses):
+    """(index, witness as lists) of every item, materialised a block at a time (n = 7 holds
+    its witnesses per orbit: one witness per stratum or adjacency is still printed)."""
+    from service.core.model import blocks
+
+    for lo, _hi, w in blocks(witnesses, 20_000):
+        yield from enumerate(w.tolist(), start=lo)
+
+
 def _cmd_export(args) -> int:
     import numpy as np
 
@@ -250,12 +259,12 @@ def _cmd_export(args) -> int:
     dumps = json.JSONEncoder(separators=(",", ":")).encode
     if args.what == "strata":
         labels = {k: {int(c): to_string(v) for c, v in zip(np.unique(lab), decode_many(np.unique(lab), s.n))} for k, lab in s.states.items()}
-        for i in range(s.n_strata):
+        for i, w in _rows(s.witnesses):
             out.write(
                 dumps(
                     {
                         "signs": signs[i],
-                        "witness": s.witnesses[i].tolist(),
+                        "witness": w,
                         "states": {k: labels[k][int(lab[i])] for k, lab in s.states.items()},
                     }
                 )
@@ -265,7 +274,7 @@ def _cmd_export(args) -> int:
         from service.core.signs import triples
 
         tr = triples(s.n)
-        for e in range(s.n_edges):
+        for e, w in _rows(s.edge_witness):
             i, j, k = tr[int(s.edge_triple[e])]
             out.write(
                 dumps(
@@ -273,7 +282,7 @@ def _cmd_export(args) -> int:
                         "a": signs[int(s.edge_a[e])],
                         "b": signs[int(s.edge_b[e])],
                         "triple": [i + 1, j + 1, k + 1],
-                        "witness": s.edge_witness[e].tolist(),
+                        "witness": w,
                     }
                 )
                 + "\n"
