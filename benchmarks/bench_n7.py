@@ -165,7 +165,8 @@ def latency(svc, rng, queries: int) -> None:
         sn = a.state_labels("sn")
         to_state = [({"signs": s}, {"state": to_string(decode_many(sn[[k]], n)[0]), "kind": "sn"})
                     for s, k in zip(signs, rng.integers(0, sn.size, size=queries))]
-        svc.shortest(*pairs[0])  # warm caches
+        # warm the per-n caches (internal mask, state indices) before timing
+        svc.classify(pts[0]), svc.neighbors(signs[0]), svc.shortest(*pairs[0]), svc.shortest(*to_state[0])
         rows.append((
             n,
             timed(svc.classify, [(p,) for p in pts]),

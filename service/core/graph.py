@@ -170,7 +170,7 @@ class Atlas:
         else:  # n = 7: ~10^7 (neighbour, edge) pairs would take gigabytes as Python objects
             self._adj = _CsrRows(self._indptr, self._nbr, self._nbr_edge)
         self._code_list = codes.tolist()
-        self._edge_points = self._triples[np.asarray(strat.edge_triple, dtype=np.int64)]
+        self._edge_points = self._triples[np.asarray(strat.edge_triple, dtype=np.int64)].astype(np.int8)
 
     # ---- lookups -------------------------------------------------------------------------
     @property
@@ -246,7 +246,8 @@ class Atlas:
         return self._movable(movable)[0]
 
     def _movable(self, movable) -> tuple[np.ndarray, list[bool]]:
-        """(mask, mask as a list) of :meth:`movable_edges`, cached per movable set."""
+        """(mask, mask as a list) of :meth:`movable_edges`, cached per movable set (for n = 7
+        the second is the array itself, and the cache holds at most 16 sets)."""
         key = frozenset(int(p) for p in movable)
         cache = self.__dict__.setdefault("_movable_cache", {})
         hit = cache.get(key)
@@ -258,7 +259,12 @@ class Atlas:
             allowed[idx] = True
             mask = allowed[self._edge_points].any(axis=1)
             mask.flags.writeable = False
-            hit = cache[key] = (mask, mask.tolist())
+            if mask.size > _LIST_MAX * 10:  # n = 7: no 4.7 M-item lists, at most 16 masks kept
+                if len(cache) >= 16:
+                    cache.clear()
+                hit = cache[key] = (mask, mask)
+            else:
+                hit = cache[key] = (mask, mask.tolist())
         return hit
 
     @cached_property
@@ -374,7 +380,8 @@ class Atlas:
         if movable is not None:
             edge_ok = self._movable(movable)[1]
             self._check_fixed(source, targets, movable)
-        return self._astar(int(source), targets, edge_ok, blocked.tolist(), movable)
+        # the avoided strata as a set: a list of every stratum per query is O(S) (1.2 M at n = 7)
+        return self._astar(int(source), targets, edge_ok, set(np.flatnonzero(blocked).tolist()), movable)
 
     def _blocked(self, avoid) -> np.ndarray:
         blocked = np.zeros(self.n_strata, dtype=bool)
@@ -454,7 +461,7 @@ class Atlas:
             closed.add(u)
             nv = 1 - neg_g
             for v, e in adj[u]:
-                if blocked[v] or (edge_ok is not None and not edge_ok[e]):
+                if v in blocked or (edge_ok is not None and not edge_ok[e]):
                     continue
                 if nv < g.get(v, 1 << 30):
                     g[v] = nv
