@@ -3,12 +3,13 @@
     clothstrata build [--n-max 6] [--adjacency exact|paper] [--database-url URL] [--quiet] [--no-wait]
     clothstrata tables [--database-url URL]
     clothstrata export strata|adjacencies --n N [--database-url URL]
-    clothstrata serve [--host 127.0.0.1] [--port 8000] [--database-url URL]
+    clothstrata serve [--host 127.0.0.1] [--port 8000] [--workers N] [--database-url URL]
 
 The database defaults to ``$CLOTHSTRATA_DATABASE_URL``, else ``data/clothstrata.sqlite`` under
 the current directory. Errors are one line on stderr, ``clothstrata: error: ...``; the exit
-status is 2 for bad arguments and 1 when the work itself fails (missing store, unreachable
-database, a witness that does not check).
+status is 2 for bad arguments (and for `serve` on a port already in use) and 1 when the work
+itself fails (missing store, unreachable database, a witness that does not check). `serve` on a
+store it cannot open (corrupt, PostgreSQL down) still serves: 503 with the reason, and it retries.
 """
 
 from __future__ import annotations
@@ -55,6 +56,16 @@ def _port(value: str) -> int:
     return p
 
 
+def _workers(value: str) -> int:
+    try:
+        w = int(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer; got {value!r}") from None
+    if not 1 <= w <= 64:
+        raise argparse.ArgumentTypeError(f"must be from 1 to 64; got {w}")
+    return w
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog=PROG, description="Certified stratification of Conf_n(R^2) for cloth states.")
     from service import __version__
@@ -95,8 +106,15 @@ def build_parser() -> argparse.ArgumentParser:
     db(e)
 
     s = sub.add_parser("serve", help="serve the HTTP API (builds the store first if missing)")
-    s.add_argument("--host", default="127.0.0.1")
-    s.add_argument("--port", type=_port, default=8000)
+    s.add_argument("--host", default=None, help="address to listen on (default: $CLOTHSTRATA_HOST or 127.0.0.1)")
+    s.add_argument("--port", type=_port, default=None, help="port (default: $CLOTHSTRATA_PORT or 8000)")
+    s.add_argument(
+        "--workers",
+        type=_workers,
+        default=None,
+        metavar="N",
+        help="worker processes (default: $CLOTHSTRATA_WORKERS, else one per CPU, at most 4)",
+    )
     db(s)
     return p
 
@@ -296,25 +314,39 @@ def _cmd_serve(args) -> int:
     from service.store.paths import resolve_url
     from service.store.read import open_store
 
+    try:
+        from service.api.server import ServeError, bind, run, settings_for
+    except ImportError as exc:
+        raise _RunError(f"the HTTP service is not available ({exc})") from None
     url = resolve_url(args.database_url)
+    settings = settings_for(args.host, args.port, url, workers=args.workers)
+    try:
+        sock = bind(settings.host, settings.port)  # first: a port in use is one line and status 2
+    except ServeError as exc:
+        raise _UsageError(str(exc)) from None
+    build = False
     try:
         open_store(url, verify=False).close()
     except StoreUnavailable as exc:
-        if exc.kind != "missing":
-            raise
+        build = exc.kind == "missing"
+        if not build:  # corrupt, unreachable, another schema: serve anyway (503 with the reason) and retry
+            print(f"{PROG}: warning: the store is unavailable ({exc.kind}); serving 503 and retrying", file=sys.stderr)
+    except Exception as exc:  # noqa: BLE001 - whatever a corrupt store raises, the server handles it
+        print(f"{PROG}: warning: the store cannot be opened ({type(exc).__name__}); serving 503 and retrying",
+              file=sys.stderr)
+    if build:
         print(f"{PROG}: no store yet; building it (exact, n <= 6)", file=sys.stderr)
         from service.store.build import build_store
 
         bars = _Bars(enabled=True)
         try:
             build_store(url, n_max=6, mode="exact", progress=bars, notify=bars.notify)
+        except BaseException:
+            sock.close()
+            raise
         finally:
             bars.close()
-    try:
-        from service.api.server import run
-    except ImportError as exc:
-        raise _RunError(f"the HTTP service is not available ({exc})") from None
-    run(host=args.host, port=args.port, database_url=url)
+    run(settings, sock)
     return 0
 
 
@@ -345,6 +377,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     try:
         return _COMMANDS[args.command](args)
+    except _UsageError as exc:
+        return _fail(exc, 2)
     except KeyboardInterrupt:
         return _fail("interrupted", 130)
     except BrokenPipeError:  # e.g. `clothstrata export strata --n 6 | head`

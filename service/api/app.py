@@ -2,22 +2,34 @@
 
 The store is opened read-only and loaded once, in the lifespan; the routes read the loaded
 :class:`~service.ops.Service` through a dependency. While the store is unavailable the app still
-starts: ``/livez`` answers, ``/readyz`` and every ``/v1`` route answer 503 with the reason.
+starts: ``/livez`` answers, ``/readyz`` and every ``/v1`` route answer 503 with a plain reason,
+and the store is retried in the background.
+
+Around the routes, outermost first: :class:`~service.api.middleware.RequestContext` (request id,
+security headers, access log), CORS (optional), :class:`~service.api.middleware.ApiKeyGate`
+(optional), :class:`~service.api.offload.BodyGate` (body limits; heavy requests to a
+:class:`~service.api.offload.WorkPool` off the event loop, with a deadline). Each router carries
+the work-budget dependency :func:`~service.api.budget.check_budget`.
 """
 
 from __future__ import annotations
 
+import asyncio
 from contextlib import asynccontextmanager
 
+import anyio.to_thread
 from fastapi import Depends, FastAPI
-from fastapi.concurrency import run_in_threadpool
+from fastapi.middleware.cors import CORSMiddleware
 
 from .. import __version__
 from ..ops import Service
+from .budget import check_budget
 from .deps import StoreState
 from .docs import install_docs
+from .middleware import ApiKeyGate, RequestContext
+from .offload import BodyGate, WorkPool
 from .openapi import openapi_schema, operation_id
-from .problems import BodyLimit, install_handlers
+from .problems import install_handlers
 from .routers import classify, meta, mesh, pictures, plans, states, strata, transitions
 from .settings import Settings
 from .validation import reject_duplicates
@@ -40,10 +52,8 @@ TAGS = [
     {"name": "classify", "description": "configurations of points -> sign vector, stratum, states"},
     {"name": "strata", "description": "a stratum by its signs, and its neighbours across walls"},
     {"name": "transitions", "description": "shortest sequences of wall crossings"},
-    {"name": "plans", "description": "single-point motion plans from a configuration to a target"},
     {"name": "states", "description": "states of a kind and their adjacency graph"},
-    {"name": "mesh", "description": "the distribution of a mesh's vertices over states (m = 5, 6, 7)"},
-    {"name": "pictures", "description": "zone maps, state graphs and distance heatmaps as SVG or PNG"},
+    {"name": "mesh", "description": "the distribution of a mesh's vertices over states (m = 5)"},
     {"name": "meta", "description": "health, readiness, versions and the reproduced tables"},
 ]
 
@@ -53,12 +63,21 @@ def create_app(settings: Settings | None = None, service: Service | None = None)
     without it the store named by ``settings.database_url`` is loaded at start-up."""
     settings = settings or Settings()
     store = StoreState(settings, service)
+    pool = WorkPool(settings.cpu_threads, settings.max_pending, settings.request_timeout, settings.retry_after)
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
+        # plain-def routes (GETs) share at most cpu_threads threads, like the heavy requests
+        anyio.to_thread.current_default_thread_limiter().total_tokens = settings.cpu_threads
+        retry = None
         if store.service is None:
-            await run_in_threadpool(store.load)
+            await asyncio.to_thread(store.load)
+            if store.service is None:
+                retry = asyncio.create_task(store.keep_retrying())
         yield
+        if retry is not None:
+            retry.cancel()
+        pool.close()
 
     app = FastAPI(
         title="clothstrata",
@@ -73,10 +92,64 @@ def create_app(settings: Settings | None = None, service: Service | None = None)
     )
     app.state.settings = settings
     app.state.store = store
+    app.state.pool = pool
     install_handlers(app)
     install_docs(app)
     for module in (classify, strata, transitions, plans, states, mesh, pictures, meta):
-        app.include_router(module.router)
-    app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)
-    app.openapi = lambda: openapi_schema(app)
+        app.include_router(module.router, dependencies=[Depends(check_budget)])
+    # added innermost first: RequestContext ends up outermost
+    app.add_middleware(
+        BodyGate,
+        pool=pool,
+        max_body_bytes=settings.max_body_bytes,
+        body_timeout=settings.body_timeout,
+        body_idle_timeout=settings.body_idle_timeout,
+        inline_body_bytes=settings.inline_body_bytes,
+        inline_paths=INLINE_PATHS,
+        max_arrays=_max_arrays(settings),
+    )
+    if settings.api_keys:
+        app.add_middleware(ApiKeyGate, keys=settings.api_keys)
+    if settings.cors_origins:
+        app.add_middleware(
+            CORSMiddleware,
+            allow_origins=settings.cors_origins,
+            allow_methods=["GET", "HEAD", "POST", "OPTIONS"],
+            allow_headers=["content-type", "authorization", "x-api-key", "x-request-id"],
+            expose_headers=["x-request-id", "retry-after"],
+            max_age=600,
+        )
+    app.add_middleware(RequestContext, access_log=settings.access_log)
+    app.openapi = lambda: _openapi(app)
     return app
+
+
+#: routes whose cost is bounded by their body's size: small bodies are served on the event loop
+INLINE_PATHS = frozenset({"/v1/classify"})
+
+
+def _max_arrays(s: Settings) -> dict[str, tuple[int, str]]:
+    """Per route, how many JSON arrays a body may hold (checked while it streams) and why."""
+    slack = 64  # the body's own arrays: configurations, normal, corners, bounds...
+    batch = (s.max_configurations * (s.max_points + 1) + slack,
+             f"at most {s.max_configurations:,} configurations of {s.max_points} points")
+    one = (s.max_vertices + slack, f"at most {s.max_vertices:,} vertices")
+    many = (s.max_vertices + 2 * s.max_meshes + slack, f"at most {s.max_vertices:,} vertices in all")
+    return {
+        "/v1/classify": batch,
+        "/v1/mesh/distribution": one,
+        "/v1/pictures/zones": one,
+        "/v1/mesh/distance": many,
+        "/v1/pictures/distances": many,
+    }
+
+
+def _openapi(app: FastAPI) -> dict:
+    """:func:`~service.api.openapi.openapi_schema`, plus the API-key schemes when keys are required."""
+    schema = openapi_schema(app)
+    if app.state.settings.api_keys and "security" not in schema:
+        schemes = schema.setdefault("components", {}).setdefault("securitySchemes", {})
+        schemes["ApiKey"] = {"type": "apiKey", "in": "header", "name": "X-API-Key"}
+        schemes["Bearer"] = {"type": "http", "scheme": "bearer"}
+        schema["security"] = [{"ApiKey": []}, {"Bearer": []}]
+    return schema

@@ -6,6 +6,7 @@ request an extra hop through the thread pool.
 
 from __future__ import annotations
 
+import asyncio
 import logging
 import threading
 import time
@@ -14,7 +15,7 @@ from typing import Annotated
 from fastapi import Depends, Request
 
 from ..ops import Service
-from .problems import ProblemError
+from .problems import store_problem
 from .settings import Settings
 
 __all__ = ["StoreState", "ServiceDep", "SettingsDep", "get_service", "get_settings"]
@@ -25,9 +26,11 @@ log = logging.getLogger("clothstrata.api")
 class StoreState:
     """What the server holds of the store: the loaded service, or why there is none.
 
-    Loading happens once at start-up (lifespan). While it is unavailable, :meth:`retry` tries
-    again at most every ``settings.store_retry_seconds`` (called by /readyz), so a store built
-    after the server started is picked up without a restart.
+    Loading happens once at start-up (lifespan). While it is unavailable the server still
+    serves (503 with a plain reason) and :meth:`keep_retrying` tries again every
+    ``settings.store_retry_seconds`` in the background, so a store built or repaired after the
+    server started, or a database that comes back, is picked up without a restart. The reason
+    with its details (paths, database errors) is logged, never sent.
     """
 
     def __init__(self, settings: Settings, service: Service | None = None):
@@ -54,18 +57,20 @@ class StoreState:
             except StoreError as exc:
                 self.reason, self.kind = str(exc), "error"
             except Exception as exc:  # a corrupt file, a driver error: report it, keep serving /readyz
-                log.exception("the store could not be loaded")
                 self.reason, self.kind = f"{type(exc).__name__}: {exc}", "error"
             if self.service is None:
-                log.warning("store unavailable (%s): %s", self.kind, self.reason)
+                log.warning("store unavailable (%s): %s; retrying every %g s", self.kind, self.reason,
+                            self.settings.store_retry_seconds, extra={"kind": self.kind})
 
-    def retry(self) -> None:
-        if self.service is None and time.monotonic() - self._last_try >= self.settings.store_retry_seconds:
-            self.load()
+    async def keep_retrying(self) -> None:
+        """Retry loading (in a thread) until the store is loaded; the lifespan runs this as a task."""
+        while self.service is None:
+            await asyncio.sleep(max(self.settings.store_retry_seconds, 0.05))
+            await asyncio.to_thread(self.load)
 
     def require(self) -> Service:
         if self.service is None:
-            raise ProblemError("store-unavailable", f"the store is unavailable: {self.reason}", reason=self.reason, kind=self.kind)
+            raise store_problem(self.kind, self.reason or "not loaded yet")
         return self.service
 
 

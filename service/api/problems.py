@@ -20,6 +20,8 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from ..core.errors import ClothstrataError, CoincidentPoints, InvalidInput, InvalidSigns, NoPlan, NotRealisable
 from ..core.graph import NoPath, NotAStratum
 from ..ops import NotStored, PayloadTooLarge
+from ..ops.deadline import WorkCancelled
+from .logs import REQUEST_ID
 from ..store.errors import StoreError, StoreUnavailable
 
 __all__ = [
@@ -31,7 +33,10 @@ __all__ = [
     "install_handlers",
     "responses",
     "STATUS_TEXT",
-    "BodyLimit",
+    "problem_body",
+    "store_problem",
+    "store_reason",
+    "deadline_response",
 ]
 
 log = logging.getLogger("clothstrata.api")
@@ -129,7 +134,36 @@ PROBLEMS = {
             503,
             "Store unavailable",
             "The stratification store is missing, unreachable, of another schema version, or failed "
-            "its count or sha256 check; `reason` says which. The server retries while /readyz is polled.",
+            "its integrity check: `reason` says which in plain words, `kind` names it. The details "
+            "(paths, database errors) are in the server log under `request_id`. The server retries "
+            "opening the store in the background.",
+        ),
+        ProblemType(
+            "unauthorized",
+            401,
+            "API key required",
+            "This server needs an API key: send it as `X-API-Key: <key>` or `Authorization: Bearer <key>`. "
+            "/livez and /readyz stay open.",
+        ),
+        ProblemType(
+            "request-timeout",
+            408,
+            "Request body too slow",
+            "The body did not arrive in time (see /v1/meta `limits` and the server's "
+            "CLOTHSTRATA_BODY_TIMEOUT / CLOTHSTRATA_BODY_IDLE_TIMEOUT); the connection is closed.",
+        ),
+        ProblemType(
+            "overloaded",
+            503,
+            "Server busy",
+            "Too many heavy requests are queued or running; retry after `Retry-After` seconds.",
+        ),
+        ProblemType(
+            "deadline-exceeded",
+            504,
+            "Deadline exceeded",
+            "The request's work did not finish within the server's deadline (/v1/meta `limits.deadline_ms`) "
+            "and was stopped: split it into smaller requests.",
         ),
         ProblemType("docs-unavailable", 503, "Docs unavailable", "The Swagger UI / ReDoc assets are not installed (the fastapi-offline package)."),
         ProblemType("internal-error", 500, "Internal error", "A bug: the server logged it."),
@@ -160,15 +194,61 @@ class ProblemError(Exception):
         self.extra = extra
 
 
+#: what a client is told about a store that cannot be served, by ``StoreUnavailable.kind``
+#: (the exception's own text, with paths and database errors, goes to the server log only)
+STORE_REASONS = {
+    "missing": "no store has been built yet",
+    "unreachable": "the store's database cannot be reached or read",
+    "schema": "the store has another schema version than this code (rebuild it)",
+    "incomplete": "the store is incomplete (rebuild it)",
+    "counts": "the store failed its integrity check (rebuild it)",
+    "sha256": "the store failed its integrity check (rebuild it)",
+    "integrity": "the store failed its integrity check (rebuild it)",
+}
+
+
+def store_reason(kind: str | None) -> str:
+    """The plain reason shown to clients for a store problem of this kind."""
+    return STORE_REASONS.get(kind or "", "the store could not be opened")
+
+
+def request_id(scope) -> str | None:
+    """The id :class:`service.api.middleware.RequestContext` gave this request (None outside it)."""
+    state = scope.get("state") if scope else None
+    return state.get("request_id") if isinstance(state, dict) else None
+
+
+def problem_body(scope, slug: str, detail: str, status: int | None = None, **extra) -> dict:
+    p = PROBLEMS[slug]
+    body = {"type": p.uri, "title": p.title, "status": status or p.status, "detail": detail}
+    if scope is not None and scope.get("path") is not None:
+        body["instance"] = scope["path"]
+    body.update(extra)
+    if body["status"] >= 500:
+        rid = request_id(scope)
+        if rid:
+            body["request_id"] = rid
+    return body
+
+
 def problem_response(
     request: Request | None, slug: str, detail: str, status: int | None = None, headers=None, **extra
 ) -> JSONResponse:
-    p = PROBLEMS[slug]
-    body = {"type": p.uri, "title": p.title, "status": status or p.status, "detail": detail}
-    if request is not None:
-        body["instance"] = request.url.path
-    body.update(extra)
-    return JSONResponse(body, status_code=status or p.status, media_type=PROBLEM_JSON, headers=headers)
+    scope = request.scope if request is not None else None
+    body = problem_body(scope, slug, detail, status, **extra)
+    return JSONResponse(body, status_code=body["status"], media_type=PROBLEM_JSON, headers=headers)
+
+
+def store_problem(kind: str | None, detail_for_log: str) -> ProblemError:
+    """The 503 for a store of this kind; the detailed text is logged (with the request id), not sent."""
+    log.warning("store unavailable: %s", detail_for_log, extra={"kind": kind, "rid": REQUEST_ID.get()})
+    reason = store_reason(kind)
+    return ProblemError(
+        "store-unavailable",
+        f"the store is unavailable: {reason}; the server retries in the background",
+        reason=reason,
+        kind=kind or "error",
+    )
 
 
 def from_exception(exc: Exception) -> ProblemError:
@@ -177,9 +257,9 @@ def from_exception(exc: Exception) -> ProblemError:
     if isinstance(exc, ProblemError):
         return exc
     if isinstance(exc, StoreUnavailable):
-        return ProblemError("store-unavailable", msg, reason=exc.reason, kind=exc.kind)
+        return store_problem(exc.kind, msg)
     if isinstance(exc, StoreError):
-        return ProblemError("store-unavailable", msg, reason=msg, kind="error")
+        return store_problem("error", msg)
     if isinstance(exc, PayloadTooLarge):
         return ProblemError("payload-too-large", msg)
     if isinstance(exc, NoPlan):
@@ -233,10 +313,24 @@ def install_handlers(app: FastAPI) -> None:
         detail = str(exc.detail) if exc.status_code != 404 else f"no route {request.url.path}"
         return problem_response(request, slug, detail, exc.status_code, headers=getattr(exc, "headers", None))
 
+    @app.exception_handler(WorkCancelled)
+    async def _cancelled(request: Request, exc: WorkCancelled):
+        return deadline_response(request.scope)
+
     @app.exception_handler(Exception)
     async def _bug(request: Request, exc: Exception):
-        log.exception("unhandled error on %s %s", request.method, request.url.path)
+        log.error("unhandled error on %s %s", request.method, request.url.path, exc_info=exc)
         return problem_response(request, "internal-error", f"{type(exc).__name__}: the server logged it")
+
+
+def deadline_response(scope) -> JSONResponse:
+    """The 504 of a request whose work was stopped at its deadline."""
+    return JSONResponse(
+        problem_body(scope, "deadline-exceeded", "the work did not finish within the server's deadline and was stopped; "
+                     "split the request into smaller ones"),
+        status_code=504,
+        media_type=PROBLEM_JSON,
+    )
 
 
 # what each status means on a route, naming its problem types (a route adds its own cases)
@@ -250,8 +344,11 @@ STATUS_TEXT = {
         "The request does not match the schema (`invalid-request`, each failure in `errors`), "
         "repeats a key or query parameter (`duplicate-key`), or its values cannot be used (`invalid-input`)"
     ),
-    503: "Store unavailable (`store-unavailable`): `reason` says why; the server retries, try again later",
-    504: "The request took longer than its deadline",
+    503: (
+        "Store unavailable (`store-unavailable`): `reason` says why, the server retries in the background; "
+        "or busy (`overloaded`): retry after `Retry-After` seconds"
+    ),
+    504: "Deadline exceeded (`deadline-exceeded`): the work took longer than /v1/meta `limits.deadline_ms` and was stopped",
 }
 
 
@@ -268,70 +365,3 @@ def responses(*statuses: int, notes: dict[int, str] | None = None) -> dict:
             "content": {PROBLEM_JSON: {"schema": {"$ref": "#/components/schemas/Problem"}}},
         }
     return out
-
-
-class BodyLimit:
-    """ASGI middleware: 413 for bodies above ``max_bytes`` (declared or streamed)."""
-
-    def __init__(self, app, max_bytes: int):
-        self.app = app
-        self.max_bytes = max_bytes
-
-    async def __call__(self, scope, receive, send):
-        if scope["type"] != "http" or scope["method"] in ("GET", "HEAD", "OPTIONS", "DELETE"):
-            return await self.app(scope, receive, send)
-        declared = dict(scope.get("headers") or []).get(b"content-length")
-        if declared is not None:
-            try:
-                too_big = int(declared) > self.max_bytes
-            except ValueError:
-                too_big = False
-            if too_big:
-                return await self._reject(scope, send, int(declared))
-        chunks, size = [], 0
-        while True:
-            message = await receive()
-            if message["type"] == "http.disconnect":
-                return
-            body = message.get("body", b"")
-            size += len(body)
-            if size > self.max_bytes:
-                return await self._reject(scope, send, size)
-            chunks.append(body)
-            if not message.get("more_body", False):
-                break
-        whole = b"".join(chunks)
-        sent = False
-
-        async def replay():
-            nonlocal sent
-            if not sent:
-                sent = True
-                return {"type": "http.request", "body": whole, "more_body": False}
-            return await receive()
-
-        return await self.app(scope, replay, send)
-
-    async def _reject(self, scope, send, size: int):
-        p = PROBLEMS["payload-too-large"]
-        import json
-
-        body = json.dumps(
-            {
-                "type": p.uri,
-                "title": p.title,
-                "status": 413,
-                "detail": f"the body has {'at least ' if size else ''}{size} bytes; the limit is {self.max_bytes}",
-                "instance": scope.get("path"),
-                "limit": self.max_bytes,
-            }
-        ).encode()
-        await send(
-            {
-                "type": "http.response.start",
-                "status": 413,
-                "headers": [(b"content-type", PROBLEM_JSON.encode()), (b"content-length", str(len(body)).encode()),
-                            (b"connection", b"close")],
-            }
-        )
-        await send({"type": "http.response.body", "body": body})

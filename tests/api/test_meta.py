@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import shutil
 import sqlite3
+import time
 
 import pytest
 from fastapi.testclient import TestClient
@@ -30,6 +31,11 @@ def test_meta_tables(client, api_store_n6):
         "max_consistent": 1_000,
         "max_samples": 100_000,
         "max_frames": 100_000,
+        "max_signs": 4_000_000,
+        "max_subsets": 200_000,
+        "max_label_work": 50_000_000,
+        "max_body_bytes": 16 * 1024 * 1024,
+        "deadline_ms": 30_000,
     }
     t = body["tables"]
     assert {n: (t[n]["strata"], t[n]["states"]["sn"], t[n]["states"]["sigma"]) for n in t} == {
@@ -68,6 +74,15 @@ def _app(path, **kw):
     return create_app(Settings(database_url=str(path), store_retry_seconds=0, **kw))
 
 
+def _until_ready(c, seconds: float = 10.0):
+    """/readyz polled until 200 (the store is retried in the background)."""
+    deadline = time.monotonic() + seconds
+    while (r := c.get("/readyz")).status_code != 200:
+        assert time.monotonic() < deadline, r.json()
+        time.sleep(0.05)
+    return r
+
+
 def test_missing_store_then_built(tmp_path, api_store_n5):
     target = tmp_path / "later.sqlite"
     with TestClient(_app(target)) as c:
@@ -75,11 +90,12 @@ def test_missing_store_then_built(tmp_path, api_store_n5):
         r = c.get("/readyz")
         assert r.status_code == 503 and r.headers["content-type"] == "application/problem+json"
         assert r.json()["kind"] == "missing"
-        assert r.json()["reason"] == f"no store at {target} (run `clothstrata build`)"
+        assert r.json()["reason"] == "no store has been built yet"
+        assert str(tmp_path) not in r.text and r.json()["request_id"] == r.headers["x-request-id"]
         r = c.post("/v1/classify", json={"points": [[0, 0], [1, 0], [0, 1]]})
         assert r.status_code == 503 and r.json()["type"] == "/problems/store-unavailable"
         shutil.copyfile(api_store_n5, target)
-        assert c.get("/readyz").json() == {"status": "ready", "n_values": [3, 4, 5]}
+        assert _until_ready(c).json() == {"status": "ready", "n_values": [3, 4, 5]}
         assert c.post("/v1/classify", json={"points": [[0, 0], [1, 0], [0, 1]]}).json()["signs"] == "+"
 
 
@@ -91,21 +107,27 @@ def _tamper(path, sql):
 
 
 @pytest.mark.parametrize(
-    "sql, kind, words",
+    "sql, kind, words, logged",
     [
-        ("UPDATE alembic_version SET version_num = '9999'", "schema", "has schema version 9999"),
+        ("UPDATE alembic_version SET version_num = '9999'", "schema",
+         "the store has another schema version than this code (rebuild it)", "has schema version 9999"),
         ("DELETE FROM adjacencies WHERE rowid = (SELECT MIN(rowid) FROM adjacencies WHERE n = 5)", "counts",
-         "adjacencies for n=5 has 599 rows, build_info says 600"),
+         "the store failed its integrity check (rebuild it)", "adjacencies for n=5 has 599 rows, build_info says 600"),
         ("UPDATE strata SET witness = replace(witness, '1', '2') WHERE rowid = (SELECT MIN(rowid) FROM strata WHERE n = 4)",
-         "sha256", "content sha256"),
+         "sha256", "the store failed its integrity check (rebuild it)", "content sha256"),
     ],
 )
-def test_invalid_store_is_not_ready(api_store_n5, copy_store, sql, kind, words):
+def test_invalid_store_is_not_ready(api_store_n5, copy_store, caplog, sql, kind, words, logged):
     path = copy_store(api_store_n5)
     _tamper(path, sql)
     with TestClient(_app(path)) as c:
         r = c.get("/readyz")
-        assert r.status_code == 503 and r.json()["kind"] == kind and words in r.json()["reason"]
+        assert r.status_code == 503 and r.json()["kind"] == kind and r.json()["reason"] == words
+        # the details (and the path) are in the log under the request id, not in the answer
+        assert str(path.parent) not in r.text and logged not in r.text
+        rid = r.json()["request_id"]
+        assert rid == r.headers["x-request-id"]
+        assert [rec.kind for rec in caplog.records if logged in rec.getMessage() and getattr(rec, "rid", None) == rid] == [kind]
         assert c.get("/v1/meta").status_code == 503
 
 

@@ -23,7 +23,8 @@ def server(api_store_n5):
     port = _free_port()
     env = {k: v for k, v in os.environ.items() if not k.startswith("CLOTHSTRATA_")}
     proc = subprocess.Popen(
-        [sys.executable, "-c", "import sys; from service.api.server import run; run('127.0.0.1', int(sys.argv[1]), sys.argv[2])",
+        [sys.executable, "-c", "import sys; from service.api.server import run, settings_for; "
+         "run(settings_for('127.0.0.1', int(sys.argv[1]), sys.argv[2], workers=1))",
          str(port), str(api_store_n5)],
         env=env,
         stdout=subprocess.PIPE,

@@ -169,9 +169,16 @@ def test_build_default_location(capsys, tmp_path, monkeypatch):
 
 
 def _fake_server(monkeypatch):
+    """service.api.server with the real settings but no socket and no uvicorn: run() records."""
+    from service.api import server as real
+
     calls = []
     mod = types.ModuleType("service.api.server")
-    mod.run = lambda **kw: calls.append(kw)
+    mod.ServeError, mod.settings_for = real.ServeError, real.settings_for
+    mod.bind = lambda host, port: ("socket", host, port)
+    mod.run = lambda settings, sock: calls.append(
+        {"host": settings.host, "port": settings.port, "database_url": settings.database_url, "sock": sock}
+    )
     monkeypatch.setitem(sys.modules, "service.api.server", mod)
     return calls
 
@@ -184,7 +191,8 @@ def test_serve_uses_an_existing_store(capsys, monkeypatch, store_path_n5, copy_s
     monkeypatch.setattr(b, "build_store", lambda *a, **k: pytest.fail("must not rebuild"))
     status, out, err = run(capsys, "serve", "--port", "8123", "--database-url", str(path))
     assert status == 0
-    assert calls == [{"host": "127.0.0.1", "port": 8123, "database_url": f"sqlite:///{path}"}]
+    assert calls == [{"host": "127.0.0.1", "port": 8123, "database_url": f"sqlite:///{path}",
+                      "sock": ("socket", "127.0.0.1", 8123)}]
 
 
 def test_serve_builds_a_missing_store(capsys, monkeypatch, tmp_path):
@@ -197,7 +205,8 @@ def test_serve_builds_a_missing_store(capsys, monkeypatch, tmp_path):
     status, out, err = run(capsys, "serve", "--host", "0.0.0.0", "--database-url", str(path))
     assert status == 0
     assert [(u, k["n_max"], k["mode"]) for u, k in built] == [(f"sqlite:///{path}", 6, "exact")]
-    assert calls == [{"host": "0.0.0.0", "port": 8000, "database_url": f"sqlite:///{path}"}]
+    assert calls == [{"host": "0.0.0.0", "port": 8000, "database_url": f"sqlite:///{path}",
+                      "sock": ("socket", "0.0.0.0", 8000)}]
     assert "no store yet; building it" in err
 
 

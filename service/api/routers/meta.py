@@ -14,11 +14,12 @@ from . import reply
 router = APIRouter(tags=["meta"])
 
 
+@router.head("/livez", include_in_schema=False)
 @router.get(
     "/livez",
     response_model=Live,
     summary="Liveness",
-    description="200 while the process serves requests, whatever the state of the store.",
+    description="200 while the process serves requests, whatever the state of the store (also `HEAD`).",
 )
 async def livez():
     return {"status": "ok"}
@@ -30,13 +31,13 @@ async def livez():
     summary="Readiness",
     description=(
         "200 once the store is open, verified (schema version, row counts, sha256) and loaded; "
-        "503 `store-unavailable` with the `reason` until then. While unavailable, each call "
-        "retries opening the store (at most every `CLOTHSTRATA_STORE_RETRY_SECONDS`)."
+        "503 `store-unavailable` with a plain `reason` until then (the details are in the server "
+        "log under the answer's `request_id`). While unavailable, the server retries opening the "
+        "store in the background every `CLOTHSTRATA_STORE_RETRY_SECONDS`."
     ),
     responses=responses(503),
 )
-def readyz(store: StoreDep):
-    store.retry()
+async def readyz(store: StoreDep):
     svc = store.require()
     return reply(Ready, {"status": "ready", "n_values": svc.n_values})
 

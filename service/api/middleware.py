@@ -1,0 +1,144 @@
+"""ASGI middleware of the app, outermost first: request context, then the optional API key.
+
+- :class:`RequestContext`: a request id (the client's ``X-Request-ID`` when it is a sane token,
+  else a new one) in the scope, in :data:`~service.api.logs.REQUEST_ID` for every log record, and
+  in the ``X-Request-ID`` answer header; security headers on every answer (also /docs); one
+  structured access-log record per request; and an unhandled error becomes one log record and a
+  500 problem naming the request id (no traceback on the wire, none per request in uvicorn's log).
+- :class:`ApiKeyGate`: with ``CLOTHSTRATA_API_KEYS`` set, every route but the probes and the
+  documentation needs ``X-API-Key: <key>`` or ``Authorization: Bearer <key>`` (else 401).
+
+CORS (``CLOTHSTRATA_CORS_ORIGINS``) is Starlette's ``CORSMiddleware``, placed between the two so
+that a preflight never needs the key and every answer to an allowed origin carries CORS headers.
+"""
+
+from __future__ import annotations
+
+import hmac
+import logging
+import os
+import re
+import time
+
+from .logs import ACCESS, REQUEST_ID
+from .offload import send_problem
+
+__all__ = ["RequestContext", "ApiKeyGate", "SECURITY_HEADERS", "OPEN_PATHS"]
+
+log = logging.getLogger("clothstrata.api")
+access = logging.getLogger(ACCESS)
+
+_RID = re.compile(rb"^[A-Za-z0-9._:-]{1,128}$")
+
+#: on every answer
+SECURITY_HEADERS = [
+    (b"x-content-type-options", b"nosniff"),
+    (b"x-frame-options", b"DENY"),
+    (b"referrer-policy", b"no-referrer"),
+    (b"cross-origin-opener-policy", b"same-origin"),
+    (b"permissions-policy", b"camera=(), microphone=(), geolocation=()"),
+]
+#: data answers (JSON, SVG, PNG) run nothing; the HTML docs load their own local scripts only
+_CSP_DATA = b"default-src 'none'; style-src 'unsafe-inline'; img-src data:; frame-ancestors 'none'; base-uri 'none'"
+_CSP_HTML = (
+    b"default-src 'self'; script-src 'self' 'unsafe-inline'; style-src 'self' 'unsafe-inline'; "
+    b"img-src 'self' data:; worker-src 'self' blob:; frame-ancestors 'none'; base-uri 'none'; form-action 'self'"
+)
+
+#: paths that never need an API key: the probes and the documentation
+OPEN_PATHS = ("/livez", "/readyz", "/docs", "/redoc", "/openapi.json", "/problems")
+_OPEN_PREFIXES = ("/static/", "/docs/", "/problems/")
+
+
+class RequestContext:
+    def __init__(self, app, access_log: bool = True):
+        self.app = app
+        self.access_log = access_log
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        rid = None
+        for name, value in scope["headers"]:
+            if name == b"x-request-id":
+                if _RID.match(value):
+                    rid = value.decode()
+                break
+        if rid is None:
+            rid = os.urandom(8).hex()
+        scope.setdefault("state", {})["request_id"] = rid
+        REQUEST_ID.set(rid)  # each request is its own task: nothing leaks to the next
+        rid_header = (b"x-request-id", rid.encode())
+        started = time.perf_counter()
+        status = 0
+        size = 0
+
+        async def send_with_headers(message):
+            nonlocal status, size
+            if message["type"] == "http.response.start":
+                status = message["status"]
+                headers = list(message.get("headers", ()))
+                html = any(n == b"content-type" and v.startswith(b"text/html") for n, v in headers)
+                headers += SECURITY_HEADERS
+                headers.append((b"content-security-policy", _CSP_HTML if html else _CSP_DATA))
+                headers.append(rid_header)
+                message = {**message, "headers": headers}
+            elif message["type"] == "http.response.body":
+                size += len(message.get("body", b""))
+            await send(message)
+
+        try:
+            await self.app(scope, receive, send_with_headers)
+        except Exception as exc:
+            log.error("unhandled error on %s %s: %s: %s", scope["method"], scope["path"], type(exc).__name__, exc,
+                      exc_info=exc)
+            if status == 0:
+                await send_problem(scope, send_with_headers, "internal-error", f"{type(exc).__name__}: the server logged it")
+        finally:
+            if self.access_log:
+                client = scope.get("client")
+                access.info(
+                    "request",
+                    extra={
+                        "method": scope["method"],
+                        "path": scope["path"],
+                        "status": status,
+                        "ms": round((time.perf_counter() - started) * 1000, 2),
+                        "bytes": size,
+                        "client": client[0] if client else None,
+                    },
+                )
+
+
+class ApiKeyGate:
+    def __init__(self, app, keys: list[str]):
+        self.app = app
+        self.keys = [k.encode() for k in keys]
+
+    def _open(self, path: str) -> bool:
+        return path in OPEN_PATHS or path.startswith(_OPEN_PREFIXES)
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http" or not self.keys or self._open(scope["path"]):
+            return await self.app(scope, receive, send)
+        given = None
+        for name, value in scope["headers"]:
+            if name == b"x-api-key":
+                given = value.strip()
+                break
+            if name == b"authorization" and value[:7].lower() == b"bearer ":
+                given = value[7:].strip()
+                break
+        # compare against every key, so the time taken does not say which one nearly matched
+        ok = False
+        if given:
+            for key in self.keys:
+                ok |= hmac.compare_digest(given, key)
+        if not ok:
+            return await send_problem(
+                scope, send, "unauthorized",
+                "a valid API key is required: send `X-API-Key: <key>` or `Authorization: Bearer <key>`"
+                if given is None else "this API key is not accepted",
+                headers=[(b"www-authenticate", b'Bearer realm="clothstrata"')],
+            )
+        await self.app(scope, receive, send)
