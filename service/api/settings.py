@@ -53,9 +53,6 @@ class Settings(BaseSettings):
     max_signs: int = Field(
         default=4_000_000, ge=1_000, description="orientation signs per request: the sum of C(n,3) over its configurations"
     )
-    max_subsets: int = Field(
-        default=200_000, ge=1, description="mesh subsets (the corners and m-4 vertices) per request, all meshes together"
-    )
     max_label_work: int = Field(
         default=50_000_000,
         ge=0,
@@ -102,7 +99,6 @@ class Settings(BaseSettings):
             max_meshes=self.max_meshes,
             max_consistent=self.max_consistent,
             max_signs=self.max_signs,
-            max_subsets=self.max_subsets,
             max_label_work=self.max_label_work,
             max_body_bytes=self.max_body_bytes,
             deadline_ms=math.ceil(self.request_timeout * 1000),

@@ -38,7 +38,6 @@ class Limits:
     max_samples: int = 100_000
     max_frames: int = 100_000
     max_signs: int = 4_000_000  # sum of C(n,3) over a request's configurations (the work and the answer)
-    max_subsets: int = 200_000  # mesh subsets (corners + m-4 vertices) per request, all meshes together
     max_label_work: int = 50_000_000  # sum of n!*C(n,3) for S_n labels computed outside the store
     max_body_bytes: int = 16 * 1024 * 1024  # enforced by the HTTP layer
     deadline_ms: int = 30_000  # a request's work stops past it (HTTP: 504)
