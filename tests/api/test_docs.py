@@ -115,5 +115,6 @@ def test_no_503_is_labelled_docs_unavailable(client):
         if "application/json" in op.get("requestBody", {}).get("content", {}):
             assert {"400", "415", "422"} <= set(op["responses"]), path
     assert schema["paths"]["/v1/meta"]["get"]["responses"]["503"]["description"] == (
-        "Store unavailable (`store-unavailable`): `reason` says why; the server retries, try again later"
+        "Store unavailable (`store-unavailable`): `reason` says why, the server retries in the background; "
+        "or busy (`overloaded`): retry after `Retry-After` seconds"
     )
