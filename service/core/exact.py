@@ -20,7 +20,10 @@ Two paths, chosen per triple:
    1e300); B) the exact head expansion ``acx*bcy - acy*bcx`` (exact, hence final, when the four
    subtraction tails are zero); C) the first-order tail correction; D) the full 16-term expansion.
 2. **Exponent-split path**, for triples whose coordinates span more than about 2**906 (points
-   near 1e300 together with points near 1e-300 in one triple). The determinant is expanded into
+   near 1e300 together with points near 1e-300 in one triple). First two cheap exits: two
+   coincident points or three equal x (or y) give 0; the float filter on the cyclic rotation
+   that puts the smallest point last (so a determinant of big x tiny products is not lost in
+   cancelling big x big ones) decides most of the rest. Otherwise the determinant is expanded into
    the six products of raw coordinates ``ax*by - ax*cy - cx*by - ay*bx + ay*cx + cy*bx``; each
    product is exactly ``(p + q) * 2**E`` from an error-free product of the normalised mantissas
    and an integer exponent. The 12 terms are sorted by exponent and cut into clusters wherever
@@ -81,13 +84,15 @@ def two_product(a, b):
 def expansion_sign(terms: list[np.ndarray]) -> np.ndarray:
     """Exact sign of the sum of float arrays ``terms`` (no overflow): Shewchuk's grow-expansion
     makes them a nonoverlapping expansion, whose largest nonzero component has the sign."""
+    shape = terms[0].shape
+    terms = [t for t in terms if t.any()]  # all-zero terms change nothing (often the error terms)
     expansion: list[np.ndarray] = []
     for t in terms:
         q = t
         for i, e in enumerate(expansion):
             q, expansion[i] = two_sum(q, e)
         expansion.append(q)
-    out = np.zeros(terms[0].shape, dtype=np.int8)
+    out = np.zeros(shape, dtype=np.int8)
     for e in expansion:  # increasing magnitude: the last nonzero component decides
         out = np.where(e != 0, np.sign(e).astype(np.int8), out)
     return out
@@ -121,7 +126,15 @@ def _block(six: np.ndarray, filtered: np.ndarray, full: list) -> np.ndarray:
     """Signs of one block of (6, R) triples; rows needing the full expansion are appended to
     ``full`` (as (rows, arguments)) and left 0, for one vectorised pass over all blocks."""
     out = np.zeros(six.shape[1], dtype=np.int8)
-    k = _TOP - np.frexp(np.abs(six).max(axis=0))[1]
+    mag = np.abs(six)
+    top = mag.max(axis=0)
+    if top.max() <= 2.0**_TOP and np.where(mag == 0, np.inf, mag).min() >= _WINDOW_LO:
+        # the whole block is inside the window as given: no scaling, no second filter
+        w, rows, args = _adaptive(six)
+        if rows.size:
+            full.append((rows, args))
+        return w
+    k = _TOP - np.frexp(top)[1]
     scaled = np.ldexp(six, k[None, :])
     todo = np.ones(six.shape[1], dtype=bool)
     retry = np.nonzero(~filtered)[0]
@@ -129,12 +142,8 @@ def _block(six: np.ndarray, filtered: np.ndarray, full: list) -> np.ndarray:
         # the float filter on the scaled values: out of the window some of them were rounded
         # (by at most 2**-1075 each, being subnormal), which moves the determinant by less than
         # 2**-590 and the float evaluation by a few 2**-1074 more: the slack 2**-500 covers both
-        ax, ay, bx, by, cx, cy = scaled[:, retry]
-        left = (ax - cx) * (by - cy)
-        right = (ay - cy) * (bx - cx)
-        det = left - right
-        sure = np.abs(det) > _CCW_A * (np.abs(left) + np.abs(right)) + 2.0**-500
-        out[retry[sure]] = np.sign(det[sure]).astype(np.int8)
+        sure, sign = _filter(scaled[:, retry])
+        out[retry[sure]] = sign[sure]
         todo[retry[sure]] = False
     if not todo.any():
         return out
@@ -146,8 +155,40 @@ def _block(six: np.ndarray, filtered: np.ndarray, full: list) -> np.ndarray:
             full.append((w[rows], args))
     x = np.nonzero(todo & ~window)[0]
     if x.size:
-        out[x] = _split_exponents(six[:, x])
+        # exactly 0 without arithmetic: two points coincide, or all three share x or y
+        ax, ay, bx, by, cx, cy = six[:, x]
+        ex, ey = (ax == bx, ax == cx, bx == cx), (ay == by, ay == cy, by == cy)
+        zero = (ex[0] & ey[0]) | (ex[1] & ey[1]) | (ex[2] & ey[2]) | (ex[0] & ex[1]) | (ey[0] & ey[1])
+        x = x[~zero]
+        # the float filter again, on a cyclic rotation of the triple (same determinant) that
+        # puts its smallest point last: then no difference is dominated by the big c, and a
+        # determinant made of big x tiny products is no longer lost in cancelling big x big ones
+        r = _rotate_smallest_last(six[:, x])
+        k = _TOP - np.frexp(np.abs(r).max(axis=0))[1]
+        sure, sign = _filter(np.ldexp(r, k[None, :]))
+        out[x[sure]] = sign[sure]
+        x = x[~sure]
+        if x.size:
+            out[x] = _split_exponents(six[:, x])
     return out
+
+
+def _filter(scaled: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(sure, sign) of the float filter on (6, R) coordinates scaled to at most 2**_TOP."""
+    ax, ay, bx, by, cx, cy = scaled
+    left = (ax - cx) * (by - cy)
+    right = (ay - cy) * (bx - cx)
+    det = left - right
+    return np.abs(det) > _CCW_A * (np.abs(left) + np.abs(right)) + 2.0**-500, np.sign(det).astype(np.int8)
+
+
+def _rotate_smallest_last(six: np.ndarray) -> np.ndarray:
+    """(a, b, c) -> the cyclic rotation with the point of smallest magnitude as c."""
+    mag = np.abs(six).reshape(3, 2, -1).max(axis=1)
+    small = np.argmin(mag, axis=0)  # 0: a, 1: b, 2: c
+    rows = np.arange(6)
+    order = np.stack([np.roll(rows, -2 * (s + 1)) for s in range(3)])  # s=2 is the identity
+    return np.take_along_axis(six, order[small].T, axis=0)
 
 
 def _adaptive(s: np.ndarray):
@@ -167,9 +208,11 @@ def _adaptive(s: np.ndarray):
     bcy_t = _diff_tail(by, cy, bcy)
     no_tail = (acx_t == 0) & (bcx_t == 0) & (acy_t == 0) & (bcy_t == 0)
     det = left - right
-    out = np.where(np.abs(det) > _CCW_A * detsum, np.sign(det), np.sign(est)).astype(np.int8)
-    out = np.where(no_tail, _sign_of(b), out)  # no tails: B is the exact determinant
-    decided = no_tail | (np.abs(est) >= _CCW_B * detsum) | (np.abs(det) > _CCW_A * detsum)
+    a_ok = np.abs(det) > _CCW_A * detsum
+    # without tails B is the exact determinant, and the sign of its estimate (summed from the
+    # smallest component of a nonoverlapping expansion) is its sign, as in Shewchuk's code
+    out = np.where(a_ok, np.sign(det), np.sign(est)).astype(np.int8)
+    decided = no_tail | (np.abs(est) >= _CCW_B * detsum) | a_ok
     # C: first-order tail terms
     r = np.nonzero(~decided)[0]
     if not r.size:
@@ -197,13 +240,6 @@ def _two_two_diff(a1, a0, b1, b0):
     i, x1 = two_sum(r0, -b1)
     x3, x2 = two_sum(j, i)
     return [x0, x1, x2, x3]
-
-
-def _sign_of(expansion: list[np.ndarray]) -> np.ndarray:
-    out = np.zeros(expansion[0].shape, dtype=np.int8)
-    for e in expansion:
-        out = np.where(e != 0, np.sign(e).astype(np.int8), out)
-    return out
 
 
 def _full(acx, acx_t, bcy, bcy_t, acy, acy_t, bcx, bcx_t) -> np.ndarray:

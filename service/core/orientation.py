@@ -128,8 +128,9 @@ def _signs_block(ax, ay, bx, by, cx, cy) -> np.ndarray:
         sure = (np.abs(det) > CCW_ERRBOUND_A * detsum) & valid
     out = np.sign(det, where=sure, out=np.zeros(det.shape)).astype(np.int8)
     if not sure.all():
-        idx = np.nonzero(~sure)
-        out[idx] = exact_signs(ax[idx], ay[idx], bx[idx], by[idx], cx[idx], cy[idx], filtered=valid[idx])
+        undecided = ~sure
+        six = np.stack([ax, ay, bx, by, cx, cy])[:, undecided]
+        out[undecided] = exact_signs(*six, filtered=valid[undecided])
     return out
 
 
