@@ -91,10 +91,10 @@ def heights(Y: np.ndarray, U, V, A, B, C) -> tuple[np.ndarray, np.ndarray]:
     """(D, h) for candidate positions Y (m, 2): determinants (m, L) and the smallest height of
     each triangle (p, u, v), i.e. |d| over its longest side (m, L)."""
     D = Y[:, 0:1] * A + Y[:, 1:2] * B + C
-    uv = np.hypot(U[:, 0] - V[:, 0], U[:, 1] - V[:, 1])
-    yu = np.hypot(Y[:, None, 0] - U[None, :, 0], Y[:, None, 1] - U[None, :, 1])
-    yv = np.hypot(Y[:, None, 0] - V[None, :, 0], Y[:, None, 1] - V[None, :, 1])
-    return D, np.abs(D) / np.maximum(np.maximum(uv, yu), yv)  # uv > 0: the points are distinct
+    y = (Y[:, 0] + 1j * Y[:, 1])[:, None]
+    u, v = U[:, 0] + 1j * U[:, 1], V[:, 0] + 1j * V[:, 1]
+    side = np.maximum(np.maximum(np.abs(u - v), np.abs(y - u)), np.abs(y - v))
+    return D, np.abs(D) / side  # side > 0: the points are distinct
 
 
 _G = (np.arange(1, _GRID + 1) / (_GRID + 1.0))

@@ -126,7 +126,7 @@ def crossing_distances(atlas: Atlas, targets, movable=None, csr=None) -> np.ndar
         nb = nbr[offsets + np.arange(int(counts.sum()))]
         nb = nb[dist[nb] < 0]
         dist[nb] = level
-        front = np.flatnonzero(dist == level) if nb.size > 64 else np.unique(nb)
+        front = np.flatnonzero(dist == level)  # O(S) per level, cheaper than sorting nb
     return dist
 
 
