@@ -118,3 +118,19 @@ def test_no_503_is_labelled_docs_unavailable(client):
         "Store unavailable (`store-unavailable`): `reason` says why, the server retries in the background; "
         "or busy (`overloaded`): retry after `Retry-After` seconds"
     )
+
+
+def test_redoc_fetches_nothing_from_a_cdn(client):
+    js = client.get(f"{STATIC_URL}/redoc.standalone.js")
+    assert js.status_code == 200 and js.headers["content-type"].startswith("text/javascript")
+    assert len(js.content) > 1_000_000
+    assert b"cdn.redoc.ly" not in js.content and b"https://cdn" not in js.content
+    assert b'src:"data:image/svg+xml,' in js.content
+    assert '"validatorUrl": null' in client.get("/docs").text
+
+
+def test_root_redirects_to_docs(client):
+    r = client.get("/", follow_redirects=False)
+    assert r.status_code == 307 and r.headers["location"] == "/docs"
+    assert client.head("/", follow_redirects=False).status_code == 307
+    assert client.get("/").url.path == "/docs"
