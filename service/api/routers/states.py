@@ -10,6 +10,7 @@ from ..deps import ServiceDep
 from ..examples import KIND, N
 from ..problems import responses
 from ..schemas import StateGraph, StatesList
+from ..schemas.common import KIND_PATTERN
 from . import reply, reply_once
 
 router = APIRouter(prefix="/v1/states", tags=["states"])
@@ -21,6 +22,7 @@ KindQuery = Annotated[
         max_length=64,
         description="state kind: sn, sigma, cyclic, gamma_mn_<m>, gamma_nm_<m> (4 <= m < n)",
         openapi_examples=KIND,
+        json_schema_extra={"pattern": KIND_PATTERN},
     ),
 ]
 

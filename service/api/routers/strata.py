@@ -11,6 +11,7 @@ from ..deps import ServiceDep
 from ..examples import SIGNS
 from ..problems import ProblemError, responses
 from ..schemas import Neighbors, Stratum
+from ..schemas.common import SIGNS_PATTERN
 from . import reply
 
 router = APIRouter(prefix="/v1/strata", tags=["strata"])
@@ -21,6 +22,7 @@ SignsPath = Annotated[
         max_length=4096,
         description="the stratum's sign vector: `+`/`-` in the paper's triple order (length C(n,3))",
         openapi_examples=SIGNS,
+        json_schema_extra={"pattern": SIGNS_PATTERN},
     ),
 ]
 

@@ -7,7 +7,7 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, BeforeValidator, Field, model_validator
 
-from .common import InPlane, Row, Strict, StrictInt, Tolerance, check_rows
+from .common import CLASSIFY_SIGNS_PATTERN, InPlane, exactly_one_of, KindOut, Row, SignsOut, StatesMap, Strict, StrictInt, Tolerance, check_rows
 from .strata import Stratum
 
 __all__ = ["Noise", "ClassifyRequest", "ClassifyResult", "ClassifyBatch", "Probabilities", "StratumP", "StateP"]
@@ -56,19 +56,19 @@ class Noise(Strict):
 
 
 class StratumP(BaseModel):
-    signs: str
+    signs: SignsOut
     p: float
 
 
 class StateP(BaseModel):
-    label: str
+    label: SignsOut
     p: float
 
 
 class Probabilities(BaseModel):
     strata: list[StratumP] = Field(description="every stratum reached, highest probability first (capped)")
     strata_count: int = Field(description="how many strata were reached")
-    states: dict[str, list[StateP]] = Field(description="kind -> every state reached, highest first")
+    states: dict[KindOut, list[StateP]] = Field(description="kind -> every state reached, highest first")
     most_likely: str | None = Field(description="the most likely stratum")
     reported: str | None = Field(description="the stratum of the points as given (null on or near a wall)")
     p_reported: float | None = Field(description="its probability")
@@ -80,13 +80,14 @@ class Probabilities(BaseModel):
     interval: float = Field(description="half-width at 95 % of every probability (1.96 * 0.5 / sqrt(samples)); 0 when exact")
 
 
+@exactly_one_of(ClassifyPoints=("points", "noise"), ClassifyConfigurations=("configurations",))
 class ClassifyRequest(InPlane):
     """One configuration (`points`) or a batch (`configurations`); points are p1..pn in order."""
 
-    points: list[Row | None] | None = Field(
+    points: list[Row | None] = Field(
         default=None, description="the configuration p1..pn; `null` marks an occluded (unknown) point"
     )
-    configurations: list[list[Row | None]] | None = Field(default=None, description="a batch of configurations")
+    configurations: list[list[Row | None]] = Field(default=None, description="a batch of configurations")
     tolerance: Tolerance = 0.0
     noise: Noise | None = Field(default=None, description="positional uncertainty of `points`: adds `probabilities`")
 
@@ -106,14 +107,15 @@ class ClassifyRequest(InPlane):
 class ClassifyResult(BaseModel):
     n: int
     signs: str = Field(
-        description="exact signs; `0` marks an exactly collinear triple, `?` a triple with an occluded point"
+        description="exact signs; `0` marks an exactly collinear triple, `?` a triple with an occluded point",
+        json_schema_extra={"pattern": CLASSIFY_SIGNS_PATTERN},
     )
     degenerate: list[list[int]] = Field(description="triples (1-based) on a wall or within tolerance of one")
     stored: bool = Field(description="whether the store holds strata of this n")
     stratum: Stratum | None = Field(description="the stratum, when no triple is degenerate and n is stored")
-    consistent: list[str] = Field(description="stored strata agreeing with every non-degenerate sign (capped)")
+    consistent: list[SignsOut] = Field(description="stored strata agreeing with every non-degenerate sign (capped)")
     consistent_count: int
-    states: dict[str, str] = Field(description="kind -> state label, where every consistent stratum agrees")
+    states: StatesMap = Field(description="kind -> state label, where every consistent stratum agrees")
     possible: dict[str, int] = Field(
         description="how many stored strata (`strata`) and states of each kind the consistent strata cover "
         "(empty when n is not stored)"

@@ -19,6 +19,13 @@ __all__ = [
     "Point",
     "Row",
     "Signs",
+    "SignsOut",
+    "Kind",
+    "KindOut",
+    "StatesMap",
+    "SIGNS_PATTERN",
+    "CLASSIFY_SIGNS_PATTERN",
+    "KIND_PATTERN",
     "Normal",
     "Up",
     "RowFormat",
@@ -27,6 +34,7 @@ __all__ = [
     "InPlane",
     "same_dim",
     "check_rows",
+    "exactly_one_of",
     "finite_number",
     "POINT_SHAPE",
     "XYZW_HINT",
@@ -94,8 +102,29 @@ StrictInt = Annotated[int, BeforeValidator(_strict_int)]
 Point = Annotated[
     list[Coord], Field(min_length=2, max_length=3, description="[x, y] or [x, y, z]"), BeforeValidator(_point)
 ]
+# Patterns documented in the schema (generated clients and schemathesis see them); the routes
+# check the values themselves, so that a malformed vector is the specific `invalid-signs` and an
+# unknown kind lists the kinds of that n.
+SIGNS_PATTERN = r"^[+-]+$"
+CLASSIFY_SIGNS_PATTERN = r"^[+0?-]+$"
+KIND_PATTERN = r"^(sn|sigma|cyclic|gamma_(mn|nm)_[1-9][0-9]?)$"
+KIND_TEXT = "a state kind: sn, sigma, cyclic, gamma_mn_<m> or gamma_nm_<m> (4 <= m < n); /v1/meta lists those of each n"
+
 Signs = Annotated[
-    str, Field(max_length=1140, description="a sign vector: `+`/`-` in the paper's triple order (n <= 20)")
+    str,
+    Field(
+        max_length=1140,
+        description="a sign vector: `+`/`-` in the paper's triple order (n <= 20)",
+        json_schema_extra={"pattern": SIGNS_PATTERN},
+    ),
+]
+Kind = Annotated[str, Field(max_length=64, description=KIND_TEXT, json_schema_extra={"pattern": KIND_PATTERN})]
+# in answers
+SignsOut = Annotated[str, Field(description="a sign vector (`+`/`-`)", json_schema_extra={"pattern": SIGNS_PATTERN})]
+KindOut = Annotated[str, Field(description=KIND_TEXT, json_schema_extra={"pattern": KIND_PATTERN})]
+StatesMap = Annotated[
+    dict[str, SignsOut],
+    Field(description="state kind -> state label", json_schema_extra={"propertyNames": {"pattern": KIND_PATTERN}}),
 ]
 Normal = Annotated[
     list[Annotated[float, BeforeValidator(finite_number("component of `normal`"))]],
@@ -123,8 +152,9 @@ Row = Annotated[
 ]
 Tolerance = Annotated[
     float,
-    BeforeValidator(finite_number("`tolerance`", article=False)),
+    # the constraint before the validator: after it, the schema would say "ge" instead of "minimum"
     Field(ge=0, description="triples with a point within this distance of the line through the other two count as degenerate"),
+    BeforeValidator(finite_number("`tolerance`", article=False)),
 ]
 
 
@@ -180,3 +210,45 @@ def same_dim(points: list[list[float]], where: str) -> None:
     dims = {len(p) for p in points}
     if len(dims) > 1:
         raise ValueError(f"{where}: every point must have the same number of coordinates (2 or 3); got {sorted(dims)}")
+
+
+def exactly_one_of(**variants: tuple[str, ...]):
+    """Class decorator: document a body that takes exactly one of several fields as a ``oneOf``
+    of named variants, while the model itself (which checks the rule) stays the one validated.
+
+    ``variants`` maps each variant's schema name to its fields: the first is the one that selects
+    it (required there), the others belong to it alone (``kind`` goes with ``state``). Fields named
+    in no variant are common to all. Each variant forbids extra fields, so a body matches at
+    most one. The selecting fields take no ``null``: give them a non-optional type and default
+    None, so that the model refuses what the schema refuses.
+    """
+
+    def wrap(cls: type[BaseModel]) -> type[BaseModel]:
+        from pydantic import create_model
+
+        owned = {f for fields in variants.values() for f in fields}
+        models = []
+        for name, fields in variants.items():
+            spec = {}
+            for fname, info in cls.model_fields.items():
+                if fname in owned and fname not in fields:
+                    continue
+                if fname == fields[0]:
+                    tp = Annotated[(info.annotation, *info.metadata)] if info.metadata else info.annotation
+                    spec[fname] = (tp, Field(description=info.description))
+                else:
+                    spec[fname] = (info.annotation, info)
+            doc = f"{cls.__name__} given by `{fields[0]}`" + (f" (with {', '.join(fields[1:])})" if fields[1:] else "")
+            models.append(create_model(name, __base__=Strict, __doc__=doc, **spec))
+
+        def schema(kls, core_schema, handler):
+            if kls is not cls:
+                return handler(core_schema)
+            gen = handler.generate_json_schema  # the generator itself: each variant becomes a named $ref
+            return {"oneOf": [gen.generate_inner(m.__pydantic_core_schema__) for m in models], "description": (cls.__doc__ or "").strip()}
+
+        cls.__get_pydantic_json_schema__ = classmethod(schema)
+        cls.__one_of__ = models
+        return cls
+
+    return wrap

@@ -12,7 +12,7 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, Field
 
 from ...core.mesh import DEFAULT_TOLERANCE
-from .common import InPlane, Strict, StrictInt
+from .common import InPlane, Kind, KindOut, Strict, StrictInt
 
 __all__ = [
     "FiniteFloat",
@@ -61,7 +61,7 @@ MeshTolerance = Annotated[
 
 
 class MeshParams(InPlane):
-    kind: str = Field(default="sn", max_length=64, description="a state kind of n = m: sn, sigma, cyclic, gamma_mn_4, gamma_nm_4")
+    kind: Kind = Field(default="sn", description="a state kind of n = m: sn, sigma, cyclic, gamma_mn_4, gamma_nm_4")
     m: StrictInt = Field(default=5, description="subset size: the 4 corners and m - 4 vertices (5, 6 or 7)")
     tolerance: MeshTolerance = DEFAULT_TOLERANCE
     method: Literal["auto", "exact", "sampled"] = Field(
@@ -83,7 +83,7 @@ class MeshRequest(MeshParams, MeshBody):
 
 
 class MeshDistribution(BaseModel):
-    kind: str
+    kind: KindOut
     m: int
     n_vertices: int
     corners: list[int] = Field(description="the corner indices used, p1..p4 (those found when `auto`)")
@@ -111,7 +111,7 @@ class MeshDistanceRequest(MeshParams):
 
 
 class MeshDistance(BaseModel):
-    kind: str
+    kind: KindOut
     m: int
     labels: list[str]
     histograms: list[list[float]]

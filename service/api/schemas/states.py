@@ -1,16 +1,16 @@
-"""Bodies of the state routes: a kind's states and its state graph."""
+"""Bodies of the state routes: a kind's states and its state graph (networkx node-link JSON)."""
 
 from __future__ import annotations
 
-from typing import Any
-
 from pydantic import BaseModel, ConfigDict, Field
 
-__all__ = ["StateItem", "StatesList", "StateGraph"]
+from .common import KindOut, SignsOut
+
+__all__ = ["StateItem", "StatesList", "StateGraph", "GraphAttrs", "GraphNode", "GraphLink"]
 
 
 class StateItem(BaseModel):
-    label: str
+    label: SignsOut
     size: int = Field(description="number of strata in the state")
     internal: bool
     self_loop: bool = Field(description="two adjacent strata share this state")
@@ -19,10 +19,39 @@ class StateItem(BaseModel):
 
 class StatesList(BaseModel):
     n: int
-    kind: str
+    kind: KindOut
     description: str
     count: int
     states: list[StateItem]
+
+
+class GraphAttrs(BaseModel):
+    """The graph's own attributes."""
+
+    model_config = ConfigDict(extra="allow")
+
+    n: int
+    kind: KindOut
+
+
+class GraphNode(BaseModel):
+    """A state: its label (the node id), number of strata, and whether two adjacent strata share it."""
+
+    model_config = ConfigDict(extra="allow")
+
+    id: SignsOut = Field(description="the state's label")
+    size: int = Field(description="number of strata in the state")
+    self_loop: bool
+
+
+class GraphLink(BaseModel):
+    """Adjacent states (a self-loop when source = target)."""
+
+    model_config = ConfigDict(extra="allow")
+
+    source: SignsOut
+    target: SignsOut
+    weight: int = Field(description="the number of stratum adjacencies between the two states")
 
 
 class StateGraph(BaseModel):
@@ -32,6 +61,6 @@ class StateGraph(BaseModel):
 
     directed: bool
     multigraph: bool
-    graph: dict[str, Any]
-    nodes: list[dict[str, Any]]
-    links: list[dict[str, Any]]
+    graph: GraphAttrs
+    nodes: list[GraphNode]
+    links: list[GraphLink]

@@ -4,26 +4,31 @@ from __future__ import annotations
 
 from pydantic import BaseModel, Field
 
+from .common import SignsOut, StatesMap
+
 __all__ = ["Stratum", "NeighborItem", "Neighbors"]
 
 
 class Stratum(BaseModel):
     n: int
-    signs: str
+    signs: SignsOut
     minus_count: int = Field(description="Hamming distance from sigma*, the all-`+` stratum")
     degree: int = Field(description="number of adjacent strata")
     internal: bool = Field(description="some point lies inside the triangle of three others")
     witness: list[list[int]] = Field(description="an integer configuration realising exactly these signs")
-    states: dict[str, str] = Field(description="kind -> label of the state containing the stratum")
+    states: StatesMap = Field(description="kind -> label of the state containing the stratum")
 
 
 class NeighborItem(BaseModel):
-    signs: str
+    signs: SignsOut
     triple: list[int] = Field(description="the crossed wall: d_ijk changes sign (1-based, i<j<k)")
-    alignment: str = Field(description="`i-j-k`: on the wall p_j lies between p_i and p_k (appendix A)")
+    alignment: str = Field(
+        description="`i-j-k`: on the wall p_j lies between p_i and p_k (appendix A)",
+        json_schema_extra={"pattern": r"^[0-9]+-[0-9]+-[0-9]+$"},
+    )
     witness: list[list[int]] = Field(description="exactly this triple collinear, every other sign as in both strata")
 
 
 class Neighbors(BaseModel):
-    signs: str
+    signs: SignsOut
     neighbors: list[NeighborItem]

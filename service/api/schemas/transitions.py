@@ -4,16 +4,17 @@ from __future__ import annotations
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from .common import InPlane, Row, Signs, Strict, StrictInt, check_rows
+from .common import KIND_PATTERN, InPlane, Kind, KindOut, Row, Signs, SignsOut, Strict, StrictInt, check_rows, exactly_one_of
 
 __all__ = ["SourceSpec", "TargetSpec", "StateRef", "TransitionRequest", "Crossing", "PathStep", "TargetState", "Transition", "PlanLink"]
 
 
+@exactly_one_of(SourceBySigns=("signs",), SourceByPoints=("points",))
 class SourceSpec(InPlane):
     """A stratum by its signs, or a configuration (which must not lie on a wall)."""
 
-    signs: Signs | None = None
-    points: list[Row | None] | None = None
+    signs: Signs = None
+    points: list[Row | None] = None
 
     @model_validator(mode="after")
     def _one(self):
@@ -24,13 +25,14 @@ class SourceSpec(InPlane):
         return self
 
 
+@exactly_one_of(TargetBySigns=("signs",), TargetByPoints=("points",), TargetByState=("state", "kind"))
 class TargetSpec(InPlane):
     """A stratum (`signs`), a configuration (`points`), or a state (`state` label and `kind`)."""
 
-    signs: Signs | None = None
-    points: list[Row | None] | None = None
-    state: Signs | None = Field(default=None, description="a state label: the nearest member is the target")
-    kind: str | None = Field(default=None, max_length=64, description="the state's kind (default: `over`, else `sn`)")
+    signs: Signs = None
+    points: list[Row | None] = None
+    state: Signs = Field(default=None, description="a state label: the nearest member is the target")
+    kind: Kind = Field(default=None, description="the state's kind (default: `over`, else `sn`)")
 
     @model_validator(mode="after")
     def _one(self):
@@ -46,13 +48,18 @@ class TargetSpec(InPlane):
 
 class StateRef(Strict):
     label: Signs
-    kind: str | None = Field(default=None, max_length=64, description="default: `over`, else `sn`")
+    kind: Kind = Field(default=None, description="the state's kind (default: `over`, else `sn`)")
 
 
 class TransitionRequest(Strict):
     source: SourceSpec
     target: TargetSpec
-    over: str = Field(default="strata", max_length=64, description="`strata`, or a state kind to search its quotient graph")
+    over: str = Field(
+        default="strata",
+        max_length=64,
+        description="`strata`, or a state kind to search its quotient graph",
+        json_schema_extra={"pattern": "^strata$|" + KIND_PATTERN},
+    )
     movable: list[StrictInt] | None = Field(
         default=None, max_length=64, description="points (1-based) allowed to move: every crossing's triple contains one"
     )
@@ -69,19 +76,19 @@ class Crossing(BaseModel):
     alignment: str
     movers: list[int] = Field(description="points of the triple allowed to move (any one of them can cross)")
     witness: list[list[int]]
-    from_: str = Field(alias="from", description="the stratum left (over a state kind: a member of the previous state)")
-    to: str = Field(description="the stratum entered")
+    from_: SignsOut = Field(alias="from", description="the stratum left (over a state kind: a member of the previous state)")
+    to: SignsOut = Field(description="the stratum entered")
 
     model_config = ConfigDict(populate_by_name=True)
 
 
 class PathStep(BaseModel):
-    signs: str = Field(description="the stratum (or state label) reached")
+    signs: SignsOut = Field(description="the stratum (or state label) reached")
     crossed: Crossing | None = Field(description="the wall crossed to reach it; null for the start")
 
 
 class TargetState(BaseModel):
-    kind: str
+    kind: KindOut
     label: str
 
 
@@ -94,8 +101,8 @@ class PlanLink(BaseModel):
 class Transition(BaseModel):
     n: int
     over: str
-    source: str = Field(description="the source stratum (over a state kind: its state's label)")
-    target: str = Field(description="where the path ends: the target stratum, the nearest member of the target state, or over a kind the target state")
+    source: SignsOut = Field(description="the source stratum (over a state kind: its state's label)")
+    target: SignsOut = Field(description="where the path ends: the target stratum, the nearest member of the target state, or over a kind the target state")
     target_state: TargetState | None = Field(description="the target state, when the target was given as one")
     length: int
     path: list[PathStep]
