@@ -43,7 +43,7 @@ MeshCorners = Annotated[
     ),
 ]
 MeshFaces = Annotated[
-    list[Annotated[list[Annotated[int, Field(strict=True, ge=0)]], Field(min_length=3, max_length=3)]],
+    list[Annotated[list[Annotated[int, Field(strict=True, ge=0, lt=2**31)]], Field(min_length=3, max_length=3)]],
     Field(description='(F, 3) triangles as vertex indices; needed by corners "auto"'),
 ]
 MeshTolerance = Annotated[
