@@ -36,7 +36,10 @@ FROM ${BASE_IMAGE} AS runtime
 ENV PATH=/opt/venv/bin:$PATH \
     PYTHONDONTWRITEBYTECODE=1 \
     PYTHONUNBUFFERED=1 \
-    CLOTHSTRATA_DATABASE_URL=/app/data/clothstrata.sqlite
+    CLOTHSTRATA_DATABASE_URL=/app/data/clothstrata.sqlite \
+    MPLCONFIGDIR=/dev/shm/clothstrata-matplotlib
+# matplotlib (the picture routes) insists on a writable cache directory, else it makes one in
+# /tmp: /dev/shm is the one memory file system a container has even with --read-only
 # a regular (non-system) account: uid 10001 lies in useradd's UID_MIN..UID_MAX, no warning
 RUN groupadd --gid 10001 clothstrata \
  && useradd --uid 10001 --gid clothstrata --no-create-home --no-log-init --home-dir /nonexistent \
