@@ -116,6 +116,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="worker processes (default: $CLOTHSTRATA_WORKERS, else one per CPU, at most 4)",
     )
     db(s)
+    from service.label.cli import add_label_parser
+
+    add_label_parser(sub, db)
     return p
 
 
@@ -354,7 +357,13 @@ class _RunError(Exception):
     pass
 
 
-_COMMANDS = {"build": _cmd_build, "tables": _cmd_tables, "export": _cmd_export, "serve": _cmd_serve}
+def _cmd_label(args) -> int:
+    from service.label.cli import cmd_label
+
+    return cmd_label(args)
+
+
+_COMMANDS = {"build": _cmd_build, "tables": _cmd_tables, "export": _cmd_export, "serve": _cmd_serve, "label": _cmd_label}
 
 
 def _fail(message: str, status: int) -> int:

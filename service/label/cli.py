@@ -1,0 +1,53 @@
+"""The ``clothstrata label`` subcommand (its parser and what it runs); see :mod:`service.label.run`."""
+
+from __future__ import annotations
+
+import argparse
+
+__all__ = ["add_label_parser", "cmd_label"]
+
+
+def _corners(text: str):
+    if text in ("auto", "file"):
+        return None if text == "file" else "auto"
+    try:
+        out = [int(x) for x in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError("corners is auto, file, or 4 comma-separated 0-based indices") from None
+    if len(out) != 4:
+        raise argparse.ArgumentTypeError("corners needs 4 indices")
+    return out
+
+
+def add_label_parser(sub, db) -> None:
+    """Add ``label`` to the subcommands (``db`` adds --database-url)."""
+    lp = sub.add_parser("label", help="label every frame of mesh files or trajectories into a Parquet file")
+    lp.add_argument("inputs", nargs="+", metavar="INPUT", help="mesh files (obj, ply, stl, off, glb, npz, npy), "
+                    ".npz or HDF5 trajectories (T x V x 3)")
+    lp.add_argument("--out", required=True, metavar="FILE.parquet")
+    lp.add_argument("--kind", action="append", default=None, help="state kind (repeatable; default sn)")
+    lp.add_argument("--m", action="append", type=int, choices=(5, 6, 7), default=None, help="subset size (repeatable; default 5)")
+    lp.add_argument("--corners", type=_corners, default=None, metavar="auto|file|c1,c2,c3,c4",
+                    help="default: the corners the file names, else auto")
+    lp.add_argument("--tolerance", type=float, default=None, help="relative to the cloth's size (default 1e-5)")
+    lp.add_argument("--up", default=None, choices=("z", "y", "x", "-z", "-y", "-x"))
+    lp.add_argument("--row-format", default=None, choices=("xy", "xyz", "xyzw"))
+    lp.add_argument("--samples", type=int, default=10_000, help="subsets sampled for m = 7 (seeded by the frame)")
+    lp.add_argument("--workers", type=int, default=None, help="processes or Dask workers (default: CPU count)")
+    lp.add_argument("--scheduler", default=None, metavar="ADDRESS|local",
+                    help="run on a Dask distributed scheduler, or a local Dask cluster (default: a process pool)")
+    lp.add_argument("--quiet", action="store_true", help="no progress bar")
+    db(lp)
+
+
+def cmd_label(args) -> int:
+    from .run import label
+
+    info = label(
+        args.inputs, args.out, kinds=args.kind or ["sn"], ms=args.m or [5], corners=args.corners,
+        tolerance=args.tolerance, up=args.up, row_format=args.row_format, samples=args.samples,
+        workers=args.workers, scheduler=args.scheduler, database_url=args.database_url, progress=not args.quiet,
+    )
+    if not args.quiet:
+        print(f"wrote {info['rows']} rows to {info['out']} ({info['units']} units labelled now)")
+    return 0
