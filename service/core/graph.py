@@ -89,15 +89,34 @@ _LIST_MAX = 100_000
 
 
 def _csr(edge_a, edge_b, size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(indptr, neighbour, edge) of the undirected graph, neighbours ascending; int32 rows."""
+    """(indptr, neighbour, edge) of the undirected graph, neighbours ascending; int32 rows.
+
+    Edges come sorted by (a, b) with a < b, so stratum s lists first the edges (a, s), a < s,
+    by a (a stable sort of b), then the edges (s, b) in their own order: one sort of E keys,
+    not of 2E."""
     ea = np.asarray(edge_a, dtype=np.int64)
     eb = np.asarray(edge_b, dtype=np.int64)
-    src = np.concatenate([ea, eb])
-    dst = np.concatenate([eb, ea])
-    order = np.argsort(src * max(size, 1) + dst, kind="stable")
-    indptr = np.concatenate([[0], np.cumsum(np.bincount(src, minlength=size))]).astype(np.int64)
-    eid = np.concatenate([np.arange(ea.size), np.arange(ea.size)])
-    return indptr, dst[order].astype(np.int32), eid[order].astype(np.int32)
+    E = ea.size
+    if E and not ((np.diff(ea) >= 0).all() and (ea < eb).all()):
+        order = np.lexsort((eb, ea))
+        ea, eb, eid = ea[order], eb[order], order
+    else:
+        eid = np.arange(E)
+    n_low = np.bincount(eb, minlength=size)  # edges reaching s from below
+    n_high = np.bincount(ea, minlength=size)
+    indptr = np.concatenate([[0], np.cumsum(n_low + n_high)]).astype(np.int64)
+    nbr = np.empty(2 * E, dtype=np.int32)
+    edge = np.empty(2 * E, dtype=np.int32)
+    by_b = np.argsort(eb, kind="stable")
+    b_sorted = eb[by_b]
+    start_b = np.concatenate([[0], np.cumsum(n_low)])[:-1]
+    rank_b = np.arange(E) - start_b[b_sorted]
+    slot = indptr[b_sorted] + rank_b
+    nbr[slot], edge[slot] = ea[by_b], eid[by_b]
+    start_a = np.concatenate([[0], np.cumsum(n_high)])[:-1]
+    slot = indptr[ea] + n_low[ea] + (np.arange(E) - start_a[ea])
+    nbr[slot], edge[slot] = eb, eid
+    return indptr, nbr, edge
 
 
 class _CsrRows:

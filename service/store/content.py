@@ -37,10 +37,12 @@ __all__ = [
     "is_compact",
     "compact_arrays",
     "ARRAY_DTYPES",
+    "state_adjacency_array",
 ]
 
 #: the arrays of a compact stratification, in canonical order, with their stored dtypes; then
-#: one ``state:<kind>`` array (int64 label codes) per state kind
+#: one ``state:<kind>`` array (int64 label codes) per state kind, then one
+#: ``state_adjacencies:<kind>`` array ((K, 3) int64: label_a <= label_b, count) per kind
 ARRAY_DTYPES = {
     "codes": "<i8",
     "witness_orbit": "<i4",
@@ -115,7 +117,22 @@ def compact_arrays(s: Stratification) -> list[tuple[str, np.ndarray]]:
         out.append((name, b))
     for kind in kinds_of(s):
         out.append((f"state:{kind}", np.ascontiguousarray(np.asarray(s.states[kind]).astype("<i8"))))
+    for kind in kinds_of(s):
+        out.append((f"state_adjacencies:{kind}", state_adjacency_array(s, kind)))
     return out
+
+
+def state_adjacency_array(s: Stratification, kind: str) -> np.ndarray:
+    """(K, 3) int64 (label_a, label_b, count), label_a <= label_b ascending: the state
+    adjacencies of one kind as label codes (a compact store keeps them as this array)."""
+    lab = np.asarray(s.states[kind], dtype=np.int64)
+    if s.n_edges == 0:
+        return np.zeros((0, 3), dtype="<i8")
+    labels, num = np.unique(lab, return_inverse=True)
+    num = num.reshape(-1)
+    ia, ib = num[s.edge_a], num[s.edge_b]
+    x, y, c = _pair_counts(np.minimum(ia, ib), np.maximum(ia, ib))
+    return np.ascontiguousarray(np.stack([labels[x], labels[y], c], axis=1).astype("<i8"))
 
 
 def json_points(w: np.ndarray) -> str:
@@ -229,7 +246,7 @@ def content_rows(strats: dict[int, Stratification]) -> Iterator[tuple[str, list[
     def state_adjacency_rows():
         for (n, kind), (labels, sid) in ids.items():
             s = strats[n]
-            if s.n_edges == 0:
+            if s.n_edges == 0 or is_compact(s):
                 continue
             lab = np.asarray(s.states[kind], dtype=np.int64)
             ia = sid[np.searchsorted(labels, lab[s.edge_a])]
@@ -319,10 +336,10 @@ def counts_of(strats: dict[int, Stratification]) -> dict[str, dict]:
             "adjacencies": 0 if compact else s.n_edges,
             "states": n_states,
             "state_members": 0 if compact else s.n_strata * len(kinds),
-            "state_adjacencies": int(n_state_adj),
+            "state_adjacencies": 0 if compact else int(n_state_adj),
             "orbit_witnesses": len(s.witnesses.base) if compact else 0,
             "wall_witnesses": len(s.edge_witness.base) if compact else 0,
-            "arrays": len(ARRAY_DTYPES) + len(kinds) if compact else 0,
+            "arrays": len(ARRAY_DTYPES) + 2 * len(kinds) if compact else 0,
         }
         out[str(n)] = {
             "layout": "compact" if compact else "rows",

@@ -312,17 +312,8 @@ class StoreReader:
 
     def _load_compact(self, n: int) -> Stratification:
         info = self._info
+        arrays = self._compact_arrays(n)
         with self._connect() as conn:
-            arrays = {}
-            result = conn.exec_driver_sql(
-                "SELECT name, dtype, shape, data FROM arrays WHERE n = %d ORDER BY idx" % n
-            )
-            try:
-                for name, dt, shape, data in result.cursor.fetchall():
-                    dims = tuple(int(x) for x in shape.split(",")) if shape else ()
-                    arrays[name] = np.frombuffer(bytes(data), dtype=np.dtype(dt)).reshape(dims)
-            finally:
-                result.close()
             orbits = conn.execute(
                 text("SELECT witness FROM orbit_witnesses WHERE n = :n ORDER BY orbit"), {"n": n}
             ).all()
@@ -351,6 +342,24 @@ class StoreReader:
         except (KeyError, ValueError, IndexError) as exc:
             raise StoreUnavailable(f"the compact arrays of n={n} are incomplete ({exc})", "incomplete") from None
         return strat
+
+    def _compact_arrays(self, n: int) -> dict[str, np.ndarray]:
+        """The ``arrays`` rows of n by name (read once per reader)."""
+        cache = self.__dict__.setdefault("_arrays", {})
+        if n not in cache:
+            arrays = {}
+            with self._connect() as conn:
+                result = conn.exec_driver_sql(
+                    "SELECT name, dtype, shape, data FROM arrays WHERE n = %d ORDER BY idx" % int(n)
+                )
+                try:
+                    for name, dt, shape, data in result.cursor.fetchall():
+                        dims = tuple(int(x) for x in shape.split(",")) if shape else ()
+                        arrays[name] = np.frombuffer(bytes(data), dtype=np.dtype(dt)).reshape(dims)
+                finally:
+                    result.close()
+            cache[n] = arrays
+        return cache[n]
 
     def _compact_stratum(self, n: int, code: int) -> dict | None:
         s = self.load(n)
@@ -491,6 +500,9 @@ class StoreReader:
         """Adjacent states of one kind (label_a <= label_b; equal labels are self-loops) with the
         number of stratum adjacencies between them: ``{"a", "b", "count"}`` (label codes)."""
         n = self._require(n)
+        if self.is_compact(n):
+            a = self._compact_arrays(n).get(f"state_adjacencies:{kind}")
+            return [] if a is None else [{"a": int(x), "b": int(y), "count": int(c)} for x, y, c in a.tolist()]
         with self._connect() as conn:
             rows = conn.execute(
                 text(

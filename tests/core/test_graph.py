@@ -233,3 +233,23 @@ def test_state_graph_node_link_has_self_loops(atlases):
     assert next(x for x in data["nodes"] if x["id"] == "+++++++++-")["self_loop"] is True
     sigma = a.state_graph("sigma")
     assert not any(u == v for u, v in sigma.edges)  # Definition 2: no two adjacent strata share a state
+
+
+def test_csr_matches_a_sort_of_both_directions():
+    from service.core.graph import _csr
+
+    rng = np.random.default_rng(0)
+    for size in (5, 50, 2000):
+        a, b = rng.integers(0, size, 5000), rng.integers(0, size, 5000)
+        pairs = np.unique(np.stack([a[a < b], b[a < b]], 1), axis=0)
+        for shuffle in (False, True):
+            ea, eb = pairs[:, 0], pairs[:, 1]
+            if shuffle:
+                o = rng.permutation(len(ea))
+                ea, eb = ea[o], eb[o]
+            src, dst = np.concatenate([ea, eb]), np.concatenate([eb, ea])
+            eid = np.concatenate([np.arange(ea.size)] * 2)
+            order = np.lexsort((dst, src))
+            indptr, nbr, edge = _csr(ea, eb, size)
+            assert np.array_equal(indptr, np.concatenate([[0], np.cumsum(np.bincount(src, minlength=size))]))
+            assert np.array_equal(nbr, dst[order]) and np.array_equal(edge, eid[order])
