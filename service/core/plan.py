@@ -188,14 +188,15 @@ class Planner:
         return self._lru(key, lambda: crossing_distances(self.atlas, targets, movable, csr).tolist())
 
     def plan(self, points, targets, movable=None, clearance: float = 0.0, box=None,
-             max_steps: int | None = None, budget: int = DEFAULT_BUDGET) -> Plan:
+             max_steps: int | None = None, budget: int = DEFAULT_BUDGET, tick=None) -> Plan:
         """A plan from ``points`` (n, 2) floats into any of ``targets`` (stratum indices).
 
         ``movable``: 0-based points that may move (None: all); ``clearance``: every point placed
         keeps at least this relative distance (smallest triangle height over the bounding-box
         diagonal of ``points``) from every wall through it; ``box`` (x0, y0, x1, y1): where points
         may go (default: the bounding box grown by its diagonal); ``max_steps``: at most this many
-        steps. Raises :class:`NoPlan` (or :class:`InvalidInput` for bad arguments)."""
+        steps; ``tick``: called every few placements (a request's deadline check may raise
+        there). Raises :class:`NoPlan` (or :class:`InvalidInput` for bad arguments)."""
         atlas, n = self.atlas, self.n
         X0 = np.array(points, dtype=np.float64)
         if X0.shape != (n, 2) or not np.isfinite(X0).all():
@@ -245,11 +246,13 @@ class Planner:
                 default_box = False
         args = (self, X0, signs, src, targets, dist, mov, clearance, box, scale, max_steps, budget)
         search = _Search(*args)
+        search.tick = tick
         goal = search.run()
         if goal is None and default_box:
             # a needed cell may lie beyond the default box: retry where every cell reaches
             box = self._widen(X0, box)
             search = _Search(*args[:8], box, *args[9:11], max(budget - search.attempts, budget // 3))
+            search.tick = tick
             goal = search.run()
         if goal is None:
             if cands.size > _PRECHECK:
@@ -369,6 +372,7 @@ class _Search:
         self.goal = max(clearance, DEFAULT_MARGIN) * (1 + _SLACK) + _SLACK
         self.box, self.scale, self.max_steps, self.budget = box, scale, max_steps, budget
         self.attempts = 0
+        self.tick = None
         self.best: dict = {}
         self.root = _Node(X0, signs, src, 0, 0, None, -1, -1, 0)
 
@@ -450,6 +454,8 @@ class _Search:
 
     def _place(self, node: _Node, m: int, pos: int, v: int) -> _Node | None:
         self.attempts += 1
+        if self.tick is not None and self.attempts % 32 == 0:
+            self.tick()
         expect = node.signs.copy()
         if pos >= 0:
             expect[pos] = -expect[pos]
@@ -459,7 +465,10 @@ class _Search:
 
         def exact(y) -> bool:
             X[m] = y
-            return bool((orientation_signs(X) == expect).all())
+            if not (orientation_signs(X) == expect).all():
+                return False
+            # n = 3 only (no other triple guards it): the segment must not pass through a point
+            return pos < 0 or self.p.n > 3 or _middle(node.X, X, m, self.p._triples[pos]) >= 0
 
         goal = self.goal if pos >= 0 else None
         y = pick(node.X, m, want, self.box, self.scale, self.required, goal, exact)

@@ -12,6 +12,7 @@ from ..core.plan import DEFAULT_BUDGET, Plan, Planner
 from ..core.orientation import orientation_signs
 from ..core.signs import encode, n_triples
 from .base import NotStored, ServiceBase
+from .deadline import checkpoint
 from .plan_draw import FORMATS, draw_plan
 
 __all__ = ["PlanOps"]
@@ -70,7 +71,7 @@ class PlanOps(ServiceBase):
         if max_steps is not None and (not isinstance(max_steps, int) or max_steps < 0):
             raise InvalidInput(f"max_steps must be an integer >= 0; got {max_steps}")
         targets, target_state = self._plan_targets(atlas, target)
-        plan = self.planner(n).plan(q, targets, mov, float(clearance), box, max_steps, budget)
+        plan = self.planner(n).plan(q, targets, mov, float(clearance), box, max_steps, budget, tick=checkpoint)
         lift = _lifter(rows, q, normal, up)
         if rows.shape[1] >= 3 and not isinstance(check_up(up, normal), str) and plan.steps:
             warnings.append("the waypoints are lifted from the table plane of a tilted normal in floats; "

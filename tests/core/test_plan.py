@@ -139,6 +139,31 @@ def test_movable_subsets_keep_fixed_points(atlases, k):
     assert outcomes["minimal"] >= 9
 
 
+def test_three_points(atlases):
+    atlas = atlases[3]
+    X = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]
+    for movable in (None, [0], [2]):
+        plan = Planner(atlas).plan(X, [1 - _index(atlas, X)], movable=movable)
+        _check(atlas, X, plan, [1 - _index(atlas, X)], movable=movable)
+        assert plan.length == 1 and plan.minimal
+
+
+def test_tick_is_called_and_may_stop_the_search(atlases):
+    atlas = atlases[6]
+    X = np.random.default_rng(11).normal(size=(6, 2))
+    calls = []
+
+    def tick():
+        calls.append(1)
+        raise TimeoutError("deadline")
+
+    with pytest.raises(TimeoutError):
+        # 2 movable points and a far target: many placements, so the tick comes round
+        Planner(atlas).plan(X, [int(np.argmax(crossing_distances(atlas, [_index(atlas, X)], [0, 1])))],
+                            movable=[0, 1], tick=tick)
+    assert calls == [1]
+
+
 def test_already_there(atlases):
     atlas = atlases[5]
     plan = Planner(atlas).plan(SQUARE5, [_index(atlas, SQUARE5)])
