@@ -165,6 +165,7 @@ class StoreReader:
             "arrays": "SELECT n, COUNT(*) FROM arrays GROUP BY n",
         }
         hasher = ContentHasher()
+        arrays: dict[int, dict[str, np.ndarray]] = {}
         try:
             with self._connect() as conn:
                 for table, q in queries.items():
@@ -184,7 +185,11 @@ class StoreReader:
                     result = conn.exec_driver_sql(q)
                     try:  # the DB-API cursor's plain tuples: no Row objects for 150k rows
                         while chunk := result.cursor.fetchmany(20_000):
-                            hasher.add_rows(table, (tuple(r) for r in chunk))
+                            chunk = [tuple(r) for r in chunk]
+                            hasher.add_rows(table, chunk)
+                            if table == "arrays":  # kept: load() then uses exactly the hashed bytes
+                                for n, _idx, name, dt, shape, data in chunk:
+                                    arrays.setdefault(int(n), {})[name] = _array(dt, shape, data)
                     finally:
                         result.close()
         except StoreUnavailable:
@@ -197,6 +202,7 @@ class StoreReader:
                 f"{str(info['content_sha256'])[:12]}... (the store was modified; rebuild it)",
                 "sha256",
             )
+        self.__dict__.setdefault("_arrays", {}).update(arrays)
 
     def _quick_check(self, where: str) -> None:
         """Every page of the file is a well-formed part of its b-trees (a zeroed or torn page
@@ -354,8 +360,7 @@ class StoreReader:
                 )
                 try:
                     for name, dt, shape, data in result.cursor.fetchall():
-                        dims = tuple(int(x) for x in shape.split(",")) if shape else ()
-                        arrays[name] = np.frombuffer(bytes(data), dtype=np.dtype(dt)).reshape(dims)
+                        arrays[name] = _array(dt, shape, data)
                 finally:
                     result.close()
             cache[n] = arrays
@@ -513,6 +518,12 @@ class StoreReader:
                 {"n": n, "kind": kind},
             ).all()
         return [{"a": int(a), "b": int(b), "count": int(c)} for a, b, c in rows]
+
+
+def _array(dtype: str, shape: str, data) -> np.ndarray:
+    """One stored numpy array (read-only view of the row's bytes)."""
+    dims = tuple(int(x) for x in shape.split(",")) if shape else ()
+    return np.frombuffer(bytes(data), dtype=np.dtype(dtype)).reshape(dims)
 
 
 _BRACKETS = str.maketrans("[]", "  ")
