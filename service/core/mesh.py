@@ -93,11 +93,12 @@ def absolute_tolerance(points: np.ndarray, tolerance: float) -> float:
     return float(tolerance * np.hypot(span[0], span[1]))
 
 
-def orient(ax, ay, bx, by, cx, cy, atol: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+def orient(ax, ay, bx, by, cx, cy, atol: float = 0.0, bound: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(signs, near) of d(a, b, c) for broadcastable float arrays of coordinates.
 
     ``signs`` is exact (int8: +1, -1, 0); ``near`` marks exact zeros and, when ``atol`` > 0,
     triples whose triangle has an altitude <= ``atol`` (|det| <= atol * longest side).
+    ``bound``, when given, is at least every triangle's longest side (a prefilter).
     """
     with np.errstate(over="ignore", invalid="ignore", under="ignore"):
         ux, uy, vx, vy = ax - cx, ay - cy, bx - cx, by - cy
@@ -116,10 +117,17 @@ def orient(ax, ay, bx, by, cx, cy, atol: float = 0.0) -> tuple[np.ndarray, np.nd
         signs[idx] = orientation_signs(tri)[:, 0]
     near = signs == 0
     if atol > 0:
+        # the longest side is at most the bounding box's diagonal when atol comes from it, so a
+        # cheap bound on |det| picks the few candidates whose sides are then measured
         with np.errstate(over="ignore", invalid="ignore"):
-            wx, wy = ax - bx, ay - by
-            longest2 = np.maximum(np.maximum(ux * ux + uy * uy, vx * vx + vy * vy), wx * wx + wy * wy)
-            near |= det * det <= (atol * atol) * longest2
+            cand = np.abs(det) <= atol * bound if bound is not None else np.ones(det.shape, dtype=bool)
+            if cand.any():
+                idx = np.nonzero(cand)
+                full = [np.broadcast_to(x, det.shape)[idx] for x in (ax, ay, bx, by, cx, cy)]
+                pax, pay, pbx, pby, pcx, pcy = full
+                longest2 = np.maximum(np.maximum((pax - pcx) ** 2 + (pay - pcy) ** 2, (pbx - pcx) ** 2 + (pby - pcy) ** 2),
+                                      (pax - pbx) ** 2 + (pay - pby) ** 2)
+                near[idx] |= det[idx] ** 2 <= (atol * atol) * longest2
     return signs, near
 
 
@@ -160,6 +168,7 @@ class VertexSigns:
     signs: np.ndarray
     near: np.ndarray
     atol: float
+    bound: float | None = None  # the points' bounding-box diagonal: no triangle has a longer side
 
     def codes(self) -> np.ndarray:
         """(N',) 10-bit codes of the 5-point sign vectors (meaningless where ``near``)."""
@@ -181,9 +190,11 @@ def vertex_signs(points: np.ndarray, corners, atol: float = 0.0) -> VertexSigns:
     q = p[others]
     a = cp[[i for i, _ in CORNER_PAIRS]]  # (6, 2)
     b = cp[[j for _, j in CORNER_PAIRS]]
-    s, near = orient(a[:, :1], a[:, 1:], b[:, :1], b[:, 1:], q[None, :, 0], q[None, :, 1], atol)  # (6, N')
+    span = p.max(axis=0) - p.min(axis=0) if p.size else np.zeros(2)
+    bound = float(np.hypot(span[0], span[1])) * (1 + 1e-9)
+    s, near = orient(a[:, :1], a[:, 1:], b[:, :1], b[:, 1:], q[None, :, 0], q[None, :, 1], atol, bound)  # (6, N')
     near_v = near.any(axis=0) | corner_near
-    return VertexSigns(c, corner_signs, corner_near, others.astype(np.int64), np.ascontiguousarray(s.T), near_v, atol)
+    return VertexSigns(c, corner_signs, corner_near, others.astype(np.int64), np.ascontiguousarray(s.T), near_v, atol, bound)
 
 
 def mesh_signs(points: np.ndarray, corners) -> tuple[np.ndarray, np.ndarray]:

@@ -93,7 +93,7 @@ def subset_codes(points: np.ndarray, vs: VertexSigns, subsets: np.ndarray) -> tu
             continue
         a = cp[i] if i < 4 else xs[i - 4]
         b, c = xs[j - 4], xs[l - 4]
-        s, nr = orient(a[..., 0], a[..., 1], b[:, 0], b[:, 1], c[:, 0], c[:, 1], vs.atol)
+        s, nr = orient(a[..., 0], a[..., 1], b[:, 0], b[:, 1], c[:, 0], c[:, 1], vs.atol, vs.bound)
         code |= (s < 0).astype(np.int64) * weight
         near |= nr
     return code, near
