@@ -12,6 +12,13 @@ from service.core.signs import decode_many, encode_many, triples
 from service.core.witness import WitnessPool, check_strata, check_walls, middle_point
 
 
+def _stored(values, codes):
+    """Membership in the sorted code array by binary search (np.isin sorts 1.2 M codes per call)."""
+    assert codes.size and (np.diff(codes) > 0).all()
+    j = np.minimum(np.searchsorted(codes, values), len(codes) - 1)
+    return codes[j] == values
+
+
 @pytest.fixture(scope="module")
 def pool(n7_orbits):
     codes, rep, perm = n7_orbits
@@ -40,7 +47,7 @@ def test_walls_of_an_orbit_certify_its_members_flips(n7_orbits, pool, k):
     one = WitnessPool(7, np.asarray([r]), {r: pool.pool[r]})
     walls, refuted = stratify._rep_walls(codes, 7, rep, perm, one, None)
     T = triples(7)
-    is_stratum = np.isin(codes[r] ^ (np.int64(1) << (34 - np.arange(35))), codes)
+    is_stratum = _stored(codes[r] ^ (np.int64(1) << (34 - np.arange(35))), codes)
     assert sorted(p for (_, p) in walls) == np.flatnonzero(is_stratum).tolist() and not refuted
     # every flip out of members of the orbit, through the transported wall witnesses
     members = np.flatnonzero(rep == r)[:50]
@@ -74,7 +81,7 @@ def test_random_and_near_degenerate_configurations_are_enumerated(n7_orbits):
         s = np.stack([orientation_signs(c) for c in conf])
         s = s[(s != 0).all(axis=1)]
         assert len(s) > 2900
-        assert np.isin(encode_many(s), codes).all()
+        assert _stored(encode_many(s), codes).all()
 
 
 def test_one_point_moves_cross_one_wall_at_a_time(n7_orbits):
@@ -99,7 +106,7 @@ def test_one_point_moves_cross_one_wall_at_a_time(n7_orbits):
             C = P.copy()
             C[6] = (1 - t) * P[6] + t * Q
             seq.append(int(encode_many(orientation_signs(C)[None])[0]))
-        assert np.isin(seq, codes).all()
+        assert _stored(np.asarray(seq), codes).all()
         for u, v in zip(seq, seq[1:]):
             d = u ^ v
             assert d.bit_count() == 1 and 6 in triples(7)[34 - (d.bit_length() - 1)]
