@@ -25,7 +25,7 @@ import numpy as np
 from .errors import InvalidInput
 from .signs import MAX_CODE_N, triples
 
-__all__ = ["sn_label_search"]
+__all__ = ["sn_label_search", "sn_label_by_sublabels"]
 
 
 @lru_cache(maxsize=None)
@@ -95,3 +95,52 @@ def _search(s: np.ndarray, n: int) -> np.ndarray:
         keep = code == np.repeat(best, lengths)
         owner, cand = own[keep], ext[keep]
     return label
+
+
+def sn_label_by_sublabels(signs: np.ndarray, n: int, sub_label) -> np.ndarray:
+    """(U,) S_n label codes of (U, C(n,3)) uniform sign vectors, given the S_(n-1) labels.
+
+    ``sub_label(codes)`` maps codes of n - 1 points to their S_(n-1) label codes (a store's
+    table). The first C(n-1,3) signs of the lowest relabelling are the lowest S_(n-1) label of
+    the n sub-configurations without one point; the relabellings achieving it are those of the
+    sub-configurations that reach it (found once per sub-configuration code among all (n-1)!
+    relabellings), each followed by the point left out; the last signs decide among them.
+    """
+    from .signs import encode_many
+    from .symmetry import all_permutations
+
+    s = np.asarray(signs, dtype=np.int8)
+    u = s.shape[0]
+    tri = triples(n)
+    keep = [[t for t, x in enumerate(tri) if d not in x] for d in range(n)]
+    sub_codes = np.stack([encode_many(s[:, k]) for k in keep], axis=1)  # (U, n)
+    labs = np.asarray(sub_label(sub_codes.ravel()), dtype=np.int64).reshape(u, n)
+    best = labs.min(axis=1)
+    src, sgn = all_permutations(n - 1)
+    rows, drops = np.nonzero(labs == best[:, None])
+    codes = sub_codes[rows, drops]
+    uniq, first, inverse = np.unique(codes, return_index=True, return_inverse=True)
+    all_perms = np.asarray(list(permutations(range(n - 1))), dtype=np.intp)
+    rest_of = np.array([[x for x in range(n) if x != d] for d in range(n)], dtype=np.intp)
+    owner_parts, order_parts = [], []
+    for k in range(uniq.size):
+        r0, d0 = rows[first[k]], drops[first[k]]
+        block = encode_many(s[r0, keep[d0]][src] * sgn)
+        g = all_perms[block == block.min()]  # (m_k, n - 1): the relabellings reaching the label
+        sel = np.flatnonzero(inverse == k)
+        rest = rest_of[drops[sel]]  # (len, n - 1) original indices of the points kept
+        ords = rest[:, g]  # (len, m_k, n - 1)
+        last = np.broadcast_to(drops[sel][:, None, None], ords.shape[:2] + (1,))
+        order_parts.append(np.concatenate([ords, last], axis=2).reshape(-1, n))
+        owner_parts.append(np.repeat(rows[sel], g.shape[0]))
+    owner = np.concatenate(owner_parts)
+    orders = np.concatenate(order_parts)
+    pos, sg = _lookup(n)
+    pos, sg = pos.ravel(), sg.ravel()
+    gi, gj = _group(n - 1)
+    key = (orders[:, gi] * n + orders[:, gj]) * n + orders[:, [n - 1]]
+    minus = s.ravel().take(owner[:, None] * s.shape[1] + pos.take(key)) * sg.take(key) < 0
+    last = (minus.astype(np.int64) << np.arange(gi.size - 1, -1, -1, dtype=np.int64)).sum(axis=1)
+    tail = np.full(u, np.iinfo(np.int64).max)
+    np.minimum.at(tail, owner, last)
+    return (best << gi.size) | tail

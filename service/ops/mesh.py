@@ -22,7 +22,7 @@ from ..core.frames import plane_warnings, rows_to_points
 from ..core.mesh_subsets import enumerate_subsets, n_subsets, sample_subsets, subset_codes, wilson_interval
 from ..core.mesh_topology import auto_corners
 from ..core.orientation import coincident_pairs
-from ..core.relabel import sn_label_search
+from ..core.relabel import sn_label_by_sublabels, sn_label_search
 from ..core.signs import decode_many
 from ..io.meshes import MeshData, read_mesh
 from .base import NotStored, PayloadTooLarge, ServiceBase
@@ -146,11 +146,16 @@ class MeshOps(ServiceBase):
                 f"kind {kind!r} for m={m} needs the n={m} store; the store holds {self._held()}. Without it "
                 f"only S_{m} labels (kind 'sn') can be computed"
             )
+        sub_label = None
+        if m - 1 in self.atlases and m - 1 <= 6:
+            sub_labels, sub_table = zone_table(self.atlas(m - 1).strat, "sn")
+            sub_label = lambda codes: sub_labels[sub_table[codes]]  # noqa: E731
         note = (
-            f"no n={m} store: S_{m} labels are computed directly (a pruned search over relabellings); "
+            f"no n={m} store: S_{m} labels are computed directly (from the n={m - 1} store's S_{m - 1} labels "
+            "of the sub-configurations, or a pruned search over relabellings); "
             f"`labels` lists the S_{m} states met, not every state. Other kinds need the n={m} store"
         )
-        return _sn_labels(m), None, note
+        return _sn_labels(m, sub_label), None, note
 
     def _subsets(self, points, vs, kind: str, m: int, method: str, samples, seed) -> dict:
         k = m - 4
@@ -321,15 +326,17 @@ _SN_CACHE: dict[tuple[int, int], int] = {}
 _SN_CACHE_MAX = 1 << 20
 
 
-def _sn_labels(m: int):
-    """codes (S,) of m points -> S_m label codes, through a bounded cache of labels met."""
+def _sn_labels(m: int, sub_label=None):
+    """codes (S,) of m points -> S_m label codes, through a bounded cache of labels met;
+    from the S_(m-1) labels of a store (``sub_label``) when there is one, else by search."""
 
     def classify(codes: np.ndarray) -> np.ndarray:
         uniq, inverse = np.unique(codes, return_inverse=True)
         known = np.array([_SN_CACHE.get((m, int(c)), -1) for c in uniq.tolist()], dtype=np.int64)
         todo = known < 0
         if todo.any():
-            fresh = sn_label_search(decode_many(uniq[todo], m), m)
+            signs = decode_many(uniq[todo], m)
+            fresh = sn_label_by_sublabels(signs, m, sub_label) if sub_label is not None else sn_label_search(signs, m)
             known[todo] = fresh
             if len(_SN_CACHE) + fresh.size > _SN_CACHE_MAX:
                 _SN_CACHE.clear()

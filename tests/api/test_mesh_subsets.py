@@ -54,7 +54,7 @@ def test_m7_exact_and_sampled(svc):
     want, wall = _oracle(svc, v, corners, 3, "sn")
     got = {int(lab.replace("+", "0").replace("-", "1"), 2): c for lab, c in zip(d["labels"], d["counts"])}
     assert got == want and d["on_wall_count"] == wall and d["subsets"] == 84
-    assert d["note"].startswith("no n=7 store: S_7 labels are computed directly")
+    assert d["note"].startswith("no n=7 store: S_7 labels are computed directly (from the n=6 store")
     a = svc.mesh_distribution(v, corners, m=7, method="sampled", samples=3000, seed=5)
     b = svc.mesh_distribution(v, corners, m=7, method="sampled", samples=3000, seed=5)
     assert a == b and a["method"] == "sampled" and a["evaluated"] == a["samples"] == 3000 and a["seed"] == 5

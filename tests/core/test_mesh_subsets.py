@@ -74,3 +74,16 @@ def test_wilson_interval():
     iv = wilson_interval(np.array([0, 10, 100]), 100)
     assert iv[0, 0] == 0.0 and iv[2, 1] == 1.0 and iv[1, 0] < 0.1 < iv[1, 1]
     assert comb(625, 2) == 195_000
+
+
+def test_labels_from_the_sub_configurations_equal_the_search():
+    from service.core.mesh import zone_table
+    from service.core.relabel import sn_label_by_sublabels
+    from service.core.stratify import build_stratification
+
+    labels, table = zone_table(build_stratification(6), "sn")
+    rng = np.random.default_rng(11)
+    pts = np.concatenate([rng.normal(size=(150, 7, 2)), np.round(rng.uniform(0, 4, size=(150, 7, 2)) * 2) / 2])
+    s = orientation_signs(pts)
+    s = s[~(s == 0).any(axis=1)]
+    assert (sn_label_by_sublabels(s, 7, lambda c: labels[table[c]]) == sn_label_codes(s, 7)).all()
