@@ -16,6 +16,7 @@ The field-level messages themselves (a point is ``[x, y]``...) come from the fie
 
 from __future__ import annotations
 
+import bisect
 import difflib
 import email.message
 import json
@@ -307,40 +308,65 @@ def validation_problem(request: Request, exc: RequestValidationError) -> JSONRes
 
 # --- duplicated keys and repeated query parameters ------------------------------------------
 
-# a JSON string followed by a colon: every key of a valid JSON text matches (a match can start
-# inside a string value too, which only adds tokens, so "no token repeats" proves no key does)
-_KEY = re.compile(rb'"((?:[^"\\]|\\.)*)"\s*:')
+# a JSON string, with the colon after it when it is a key. Scanning starts at a quote (a literal
+# prefix: the regex engine skips numbers and arrays in C), and a string is consumed whole, so
+# quotes, braces and colons inside it are not seen.
+_STRING = re.compile(rb'"((?:[^"\\]|\\.)*)"(\s*:)?')
 _OFF_LOOP_BYTES = 256 * 1024
 
 
-class _Duplicate(Exception):
-    pass
+def _find_all(body: bytes, byte: bytes) -> list[int]:
+    out, i = [], body.find(byte)
+    while i != -1:
+        out.append(i)
+        i = body.find(byte, i + 1)
+    return out
 
 
-def _pairs(pairs: list[tuple[str, Any]]) -> dict:
-    seen = {}
-    for key, value in pairs:
-        if key in seen:
-            raise _Duplicate(key)
-        seen[key] = value
-    return seen
+def _key(raw: bytes) -> str:
+    return json.loads(b'"' + raw + b'"') if b"\\" in raw else raw.decode("utf-8", "replace")
 
 
 def duplicate_key(body: bytes) -> str | None:
     """The first key that appears twice in one object of the JSON text ``body``, or None.
 
-    A regex pass finds every key-like token; only when one repeats (keys of sibling objects,
-    or an escaped key) is the body parsed again with a hook that checks each object.
+    Keys of sibling objects (the meshes of a distance request) do not collide; escaped keys are
+    decoded. When no key repeats anywhere (or there is one object) no structure is needed;
+    otherwise the braces outside strings give each key its object. Invalid JSON gives None
+    (the parser reports it).
     """
-    tokens = _KEY.findall(body)
-    if len(tokens) == len(set(tokens)) and not any(b"\\" in t for t in tokens):
+    strings = [(m.start(), m.end(), _key(m.group(1)) if m.group(2) else None) for m in _STRING.finditer(body)]
+    keys = [k for _s, _e, k in strings if k is not None]
+    if len(keys) == len(set(keys)):
         return None
-    try:
-        json.loads(body, object_pairs_hook=_pairs)
-    except _Duplicate as dup:
-        return str(dup.args[0])
-    except ValueError:
+    opens = _find_all(body, b"{")
+    if len(opens) <= 1:
+        seen: set[str] = set()
+        for k in keys:
+            if k in seen:
+                return k
+            seen.add(k)
         return None
+    starts = [s for s, _e, _k in strings]
+    events = [(s, k) for s, _e, k in strings if k is not None]
+    for byte, found in ((b"{", opens), (b"}", _find_all(body, b"}"))):
+        for pos in found:
+            i = bisect.bisect_right(starts, pos) - 1
+            if i < 0 or strings[i][1] <= pos:  # not inside a string
+                events.append((pos, byte))
+    events.sort(key=lambda e: e[0])
+    stack: list[set[str]] = []
+    for _pos, what in events:
+        if what == b"{":
+            stack.append(set())
+        elif what == b"}":
+            if not stack:
+                return None
+            stack.pop()
+        elif stack:
+            if what in stack[-1]:
+                return what
+            stack[-1].add(what)
     return None
 
 

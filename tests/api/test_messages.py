@@ -202,6 +202,9 @@ def test_unread_repeated_query_parameter_is_ignored(client):
         (b'{"s": "\\"a\\": 1, \\"a\\": 2"}', None),
         (b'[1, 2]', None),
         (b'{"a" : 1, "b": [{"a" :2}], "a" :3}', "a"),
+        (b'{"s": "{", "a": 1, "b": "}", "a": 2}', "a"),
+        (b'{"a": {"x": 1}, "b": {"x": 2}}', None),
+        (b'{"a": {"x": 1}, "b": {"x": 2, "s": "}{", "x": 3}}', "x"),
     ],
 )
 def test_duplicate_key_scanner(text, key):
