@@ -30,7 +30,7 @@ from .middleware import ApiKeyGate, RequestContext
 from .offload import BodyGate, WorkPool
 from .openapi import openapi_schema, operation_id
 from .problems import install_handlers
-from .routers import classify, meta, mesh, pictures, plans, states, strata, transitions
+from .routers import classify, meta, mesh, pictures, plans, states, strata, trajectories, transitions
 from .settings import Settings
 from .validation import reject_duplicates
 
@@ -95,7 +95,7 @@ def create_app(settings: Settings | None = None, service: Service | None = None)
     app.state.pool = pool
     install_handlers(app)
     install_docs(app)
-    for module in (classify, strata, transitions, plans, states, mesh, pictures, meta):
+    for module in (classify, strata, transitions, plans, states, mesh, pictures, meta, trajectories):
         app.include_router(module.router, dependencies=[Depends(check_budget)])
     # added innermost first: RequestContext ends up outermost
     app.add_middleware(

@@ -5,7 +5,18 @@ A test sends every example of the schema and expects a 2xx answer.
 
 from __future__ import annotations
 
-__all__ = ["CLASSIFY", "SIGNS", "TRANSITIONS", "N", "KIND", "MESH", "MESH_DISTANCE", "PLANS"]
+__all__ = [
+    "CLASSIFY",
+    "SIGNS",
+    "TRANSITIONS",
+    "N",
+    "KIND",
+    "MESH",
+    "MESH_DISTANCE",
+    "PLANS",
+    "TRAJECTORY",
+    "MESH_TRAJECTORY",
+]
 
 
 def _ex(summary: str, value, description: str = "") -> dict:
@@ -155,4 +166,29 @@ PLANS = {
          "up": "y", "row_format": "xyzw", "target": {"signs": "----"}},
         "Waypoints come back as rows of 4 in the input's frame; each moved point keeps its height y.",
     ),
+}
+
+TRAJECTORY = {
+    "corner_over_edge": _ex(
+        "Corner 4 carried across the diagonal p1 p3 and the edge p1 p2",
+        {"frames": [[[0, 0], [4, 0], [4, 3], [1, 2]], [[0, 0], [4, 0], [4, 3], [3, -2]]], "times": [0.0, 2.0]},
+        "p4 moves linearly from (1, 2) to (3, -2): it crosses the line p1 p3 at t = 5/11 and the line "
+        "p1 p2 at t = 1, exactly, in time order.",
+    ),
+    "double_crossing": _ex(
+        "One wall crossed and re-crossed between two frames (a low frame rate)",
+        {"frames": [[[-1, 1], [0.25, -1], [0, 0]], [[1, 1], [0.25, 1], [0, 0]]]},
+        "d_123 = (2t-1)^2 - 1/4: + at both frames, - in between; events at t = 0.25 and t = 0.75.",
+    ),
+}
+
+MESH_TRAJECTORY = {
+    "fold_in_three_frames": _ex(
+        "A 4x3 cloth whose corner 11 is folded over the middle",
+        {
+            "frames": [_GRID, [[0.45, 0.35, 0.005] if i == 11 else v for i, v in enumerate(_GRID)], _FOLDED],
+            "corners": _CORNERS,
+            "kind": "sn",
+        },
+    )
 }

@@ -19,12 +19,13 @@ from .pictures import PictureOps
 from .plans import PlanOps
 from .states import StateOps
 from .strata import StrataOps
+from .trajectories import TrajectoryOps
 from .transitions import TransitionOps
 
 __all__ = ["Service", "Limits", "NotStored", "PayloadTooLarge", "describe_kind"]
 
 
-class Service(StrataOps, ClassifyOps, TransitionOps, StateOps, PictureOps, MeshOps, MetaOps, PlanOps):
+class Service(StrataOps, ClassifyOps, TransitionOps, StateOps, PictureOps, MeshOps, MetaOps, PlanOps, TrajectoryOps):
     """Every query over a set of stratifications (one per n), loaded once.
 
     A thin facade: each concern lives in its own module of :mod:`service.ops` as a mixin over

@@ -23,6 +23,18 @@ from .pictures import DistancesPictureRequest, ZonesPictureRequest
 from .plans import MotionPlan, PlanCrossing, PlanRequest, PlanStep, PlanTarget, PlanTargetState
 from .states import StateGraph, StateItem, StatesList
 from .strata import NeighborItem, Neighbors, Stratum
+from .trajectories import (
+    MeshFrame,
+    MeshTrajectory,
+    MeshTrajectoryRequest,
+    StateChange,
+    Touch,
+    TrajectoryFrame,
+    TrajectoryLabels,
+    TrajectoryRequest,
+    TrajectorySummary,
+    WallEvent,
+)
 from .transitions import (
     Crossing,
     PathStep,
@@ -79,6 +91,16 @@ __all__ = [
     "PlanStep",
     "PlanTargetState",
     "MotionPlan",
+    "TrajectoryRequest",
+    "TrajectoryFrame",
+    "TrajectoryLabels",
+    "TrajectorySummary",
+    "WallEvent",
+    "StateChange",
+    "Touch",
+    "MeshTrajectoryRequest",
+    "MeshFrame",
+    "MeshTrajectory",
     "Meta",
     "Live",
     "Ready",
