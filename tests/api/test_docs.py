@@ -35,7 +35,7 @@ def _operations(schema):
 def test_every_operation_is_documented(client):
     schema = client.get("/openapi.json").json()
     ops = list(_operations(schema))
-    assert len(ops) == 19  # the 11 of DESIGN.md, the mesh file upload, 3 pictures, the 2 problem-type documents, plans/motion and pictures/plan
+    assert len(ops) == 21  # the 11 of DESIGN.md, the mesh file upload, 3 pictures, 2 problem-type documents, plans/motion, pictures/plan, 2 trajectory routes
     for path, method, op in ops:
         assert op.get("summary"), (path, method)
         assert op.get("description"), (path, method)

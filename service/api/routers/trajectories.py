@@ -35,7 +35,7 @@ router = APIRouter(prefix="/v1/trajectories", tags=["trajectories"])
     ),
     responses=responses(400, 413, 422, 503),
 )
-def label(svc: ServiceDep, body: Annotated[TrajectoryRequest, Body(openapi_examples=TRAJECTORY)]):
+def label_trajectory(svc: ServiceDep, body: Annotated[TrajectoryRequest, Body(openapi_examples=TRAJECTORY)]):
     return reply(
         TrajectoryLabels,
         svc.label_trajectory(body.frames, body.times, up=body.up, normal=body.normal, row_format=body.row_format),
@@ -53,7 +53,7 @@ def label(svc: ServiceDep, body: Annotated[TrajectoryRequest, Body(openapi_examp
     ),
     responses=responses(400, 413, 422, 503),
 )
-def mesh(svc: ServiceDep, body: Annotated[MeshTrajectoryRequest, Body(openapi_examples=MESH_TRAJECTORY)]):
+def label_mesh_trajectory(svc: ServiceDep, body: Annotated[MeshTrajectoryRequest, Body(openapi_examples=MESH_TRAJECTORY)]):
     return reply(
         MeshTrajectory,
         svc.label_mesh_trajectory(
