@@ -9,11 +9,14 @@ import numpy as np
 from ..core.errors import ClothstrataError, InvalidInput
 from ..core.frames import plane_warnings, rows_to_points, to_plane
 from ..core.graph import alignment
-from ..core.signs import encode_many, to_string, triples
+from ..core.signs import encode_many, n_triples, to_string, triples
 from ..core.trajectory import crossings
 from .base import PayloadTooLarge, ServiceBase
 
 __all__ = ["TrajectoryOps"]
+
+#: frames x C(n, 3) signs held at once (int8): 10^5 frames of 6 points, 2400 frames of 64 points
+_MAX_SIGNS = 4_000_000
 
 
 def _check_list_frames(frames, what: str = "frames") -> None:
@@ -72,6 +75,11 @@ class TrajectoryOps(ServiceBase):
             raise InvalidInput(f"a configuration needs at least 3 points; got {n}")
         if n > self.limits.max_points:
             raise PayloadTooLarge(f"a configuration has at most {self.limits.max_points} points; got {n}")
+        if q.shape[0] * n_triples(n) > _MAX_SIGNS:
+            raise PayloadTooLarge(
+                f"a trajectory of {n} points has at most {_MAX_SIGNS // n_triples(n)} frames "
+                f"({_MAX_SIGNS} signs in all); got {q.shape[0]}"
+            )
         result = crossings(q, times)
         atlas = self.atlases.get(n)
         tri = triples(n)
@@ -97,6 +105,16 @@ class TrajectoryOps(ServiceBase):
         }
 
     def _frame_bodies(self, signs, wall, atlas, n, tri) -> list[dict]:
+        if atlas is None:  # no stored strata (and n may be beyond the 63-bit codes)
+            return [
+                {
+                    "signs": to_string(row),
+                    "stratum": None,
+                    "states": {},
+                    "degenerate": [[v + 1 for v in tri[t]] for t in np.nonzero(row == 0)[0].tolist()],
+                }
+                for row in signs
+            ]
         codes = encode_many(np.where(signs == 0, 1, signs))
         index = atlas.indices_of(codes) if atlas is not None else np.full(codes.shape, -1)
         index = np.where(wall, -1, index)
@@ -152,16 +170,15 @@ class TrajectoryOps(ServiceBase):
                 current[e.position] = e.after
             after = current.copy()
             adjacent, changed = None, {}
-            if not (before == 0).any() and not (after == 0).any():
+            if atlas is not None and not (before == 0).any() and not (after == 0).any():
                 cb, ca = (int(x) for x in encode_many(np.stack([before, after])))
                 b_s, a_s = self._signs(cb, n), self._signs(ca, n)
-                if atlas is not None:
-                    ib, ia = (int(x) for x in atlas.indices_of(np.array([cb, ca])))
-                    if ib >= 0 and ia >= 0:
-                        adjacent = (min(ib, ia), max(ib, ia)) in edges
-                        for kind, lab in states.items():
-                            if lab[ib] != lab[ia]:
-                                changed[kind] = {"before": self._signs(lab[ib], n), "after": self._signs(lab[ia], n)}
+                ib, ia = (int(x) for x in atlas.indices_of(np.array([cb, ca])))
+                if ib >= 0 and ia >= 0:
+                    adjacent = (min(ib, ia), max(ib, ia)) in edges
+                    for kind, lab in states.items():
+                        if lab[ib] != lab[ia]:
+                            changed[kind] = {"before": self._signs(lab[ib], n), "after": self._signs(lab[ia], n)}
             else:
                 b_s, a_s = to_string(before), to_string(after)
             for e in group:

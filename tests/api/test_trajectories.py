@@ -123,3 +123,16 @@ def test_in_process_errors_say_what_to_change(svc):
         svc.label_trajectory([[[0, 0], [1, 0], [0, 1]], [[0, 0], [1, 0], [0, 1], [1, 1]]])
     with pytest.raises(PayloadTooLarge, match="a trajectory has at most 100000 frames"):
         svc.label_trajectory(np.zeros((100_001, 3, 2)))
+
+
+def test_beyond_the_store_and_large_n(svc):
+    from service.ops import PayloadTooLarge
+
+    rng = np.random.default_rng(1)
+    ten = np.cumsum(rng.normal(0, 0.2, (20, 10, 2)), axis=0)  # n = 10: 120 signs, beyond 63-bit codes
+    out = svc.label_trajectory(ten)
+    assert out["stored"] is False and len(out["frames"][0]["signs"]) == 120
+    assert all(e["adjacent"] is None and e["states_changed"] == {} for e in out["events"]) and out["events"]
+    assert out["events"][-1]["after"] == out["frames"][-1]["signs"]
+    with pytest.raises(PayloadTooLarge, match="a trajectory of 64 points has at most 96 frames"):
+        svc.label_trajectory(np.zeros((100, 64, 2)))
