@@ -94,6 +94,7 @@ def check_up(up=None, normal=None) -> str | np.ndarray:
     if nonzero.size == 1:
         axis = _NAMES[int(nonzero[0])]
         return axis if nrm[nonzero[0]] > 0 else "-" + axis
+    nrm = nrm / np.abs(nrm).max()  # no overflow in the norm for huge components
     return nrm / np.linalg.norm(nrm)
 
 

@@ -102,7 +102,7 @@ def test_mesh_trajectory(client, svc):
         ({"frames": [[[0, 0, 0], [1, 0, 0], [0, 1, 0]]], "up": "q"},
          "body.up: Input should be 'z', 'y', 'x', '-z', '-y' or '-x'"),
         ({"frames": [[[0, 0], [1, 0]]]}, "a configuration needs at least 3 points; got 2"),
-        ({"frames": []}, "body.frames: List should have at least 1 item after validation, not 0"),
+        ({"frames": []}, "body.frames: expected at least 1 items; got 0"),
     ],
 )
 def test_bad_trajectories(client, body, detail):

@@ -107,3 +107,9 @@ def test_warnings_name_the_likely_up_axis():
         "table plane; did you mean up: y (or -y)?"
     )
     assert plane_warnings(CLOTH) == [] and plane_warnings(CLOTH[:, :2]) == []
+
+
+def test_huge_normals_do_not_overflow():
+    frame = check_up(normal=[1e308, 1e308, 1e308])
+    assert np.allclose(frame, [3**-0.5] * 3)
+    assert (orientation_signs(to_plane(CLOTH, normal=[1e308, 1e308, 1e308])) == orientation_signs(to_plane(CLOTH, normal=[1, 1, 1]))).all()
