@@ -100,6 +100,7 @@ class RequestContext:
                 access.info(
                     "request",
                     extra={
+                        "rid": rid,
                         "method": scope["method"],
                         "path": scope["path"],
                         "status": status,

@@ -25,6 +25,7 @@ from ..core.signs import (
 )
 from ..core.symmetry import sn_label
 from .base import NotStored, PayloadTooLarge, ServiceBase
+from .deadline import checkpoint
 
 __all__ = ["ClassifyOps"]
 
@@ -408,6 +409,7 @@ class ClassifyOps(ServiceBase):
                     out[r] = key
         for i, r in enumerate(out):
             if r is None:
+                checkpoint()  # the request's deadline, or its client gone: stop here
                 try:
                     out[i] = self.classify(configurations[i], tolerance, normal, up=up, row_format=row_format)
                 except ClothstrataError as exc:

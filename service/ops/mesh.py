@@ -26,6 +26,7 @@ from ..core.relabel import sn_label_by_sublabels, sn_label_search
 from ..core.signs import decode_many
 from ..io.meshes import MeshData, read_mesh
 from .base import NotStored, PayloadTooLarge, ServiceBase
+from .deadline import checkpoint
 
 __all__ = ["MeshOps", "MESH_MS"]
 
@@ -291,6 +292,7 @@ class MeshOps(ServiceBase):
             raise PayloadTooLarge(f"at most {self.limits.max_vertices} vertices in all; got {total}")
         results, warnings = [], []
         for i, (mesh, md) in enumerate(zip(meshes, datas)):
+            checkpoint()
             try:
                 r = self._mesh(md, mesh.get("corners"), kind, m, normal, tolerance, None, up, row_format, method, samples, seed)
             except ClothstrataError as exc:
