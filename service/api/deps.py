@@ -7,6 +7,7 @@ request an extra hop through the thread pool.
 from __future__ import annotations
 
 import asyncio
+import gc
 import logging
 import threading
 import time
@@ -51,6 +52,11 @@ class StoreState:
             try:
                 self.service = Service.from_store(self.settings.database_url, self.settings.limits())
                 self.reason = self.kind = None
+                # the loaded atlases are millions of long-lived objects: keep them out of the
+                # garbage collector's full passes, which would otherwise stall every thread
+                # (the event loop too) for a few hundred ms under allocation-heavy requests
+                gc.collect()
+                gc.freeze()
                 log.info("store loaded: n = %s", self.service.n_values)
             except StoreUnavailable as exc:
                 self.reason, self.kind = exc.reason, exc.kind

@@ -62,7 +62,7 @@ class Settings(BaseSettings):
     # time and concurrency (per worker process)
     request_timeout: float = Field(default=30.0, gt=0, description="deadline of a request's work, seconds (504 beyond)")
     cpu_threads: int = Field(default=2, ge=1, le=64, description="threads running heavy requests off the event loop")
-    max_pending: int = Field(default=64, ge=1, description="heavy requests queued or running before 503 + Retry-After")
+    max_pending: int = Field(default=128, ge=1, description="heavy requests queued or running before 503 + Retry-After")
     retry_after: int = Field(default=1, ge=0, description="the Retry-After of a 503 when overloaded, seconds")
     inline_body_bytes: int = Field(
         default=1024, ge=0, description="bodies up to this size are handled on the event loop (no thread hop)"
