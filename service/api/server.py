@@ -110,6 +110,8 @@ def run(settings: Settings | None = None, sock: socket.socket | None = None, **o
         server.run(sockets=[sock])
         return
     os.environ[SETTINGS_ENV] = settings.model_dump_json()
+    if "timeout_worker_healthcheck" in inspect.signature(uvicorn.Config).parameters:
+        common["timeout_worker_healthcheck"] = 30  # a worker loading the store on a busy machine is not dead
     config = uvicorn.Config("service.api.server:app_from_environment", factory=True, workers=settings.workers, **common)
     config.header_timeout = settings.header_timeout
     from uvicorn.supervisors import Multiprocess

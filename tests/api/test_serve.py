@@ -43,17 +43,18 @@ class Server:
         )
         self.err = ""
 
-    def wait(self, status: int = 200, seconds: float = 60) -> httpx.Response:
+    def wait(self, status: int = 200, seconds: float = 120) -> httpx.Response:
         deadline = time.monotonic() + seconds
         while True:
             assert self.proc.poll() is None, self.stop()
+            if time.monotonic() > deadline:
+                raise AssertionError(f"no {status} from /readyz; the server said: {self.stop()[-2000:]}")
             try:
                 r = httpx.get(f"{self.base}/readyz", timeout=2)
                 if r.status_code == status:
                     return r
             except httpx.TransportError:
                 pass
-            assert time.monotonic() < deadline, f"no {status} from /readyz"
             time.sleep(0.1)
 
     def stop(self) -> str:
