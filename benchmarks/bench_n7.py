@@ -16,7 +16,9 @@ runs; run it under ``/usr/bin/time -v`` for the peak memory). Then, in one proce
      consecutive strata along it must be stored neighbours through exactly that triple;
    - the S_7 orbit count by Burnside's lemma equals the stored S_n-state count;
 3. times classify, neighbours and shortest transitions (to a stratum and to a state) for
-   n = 6 and n = 7 side by side, and prints the ratios (target: n = 7 within 2x of n = 6).
+   n = 6 and n = 7 side by side, and prints the ratios (target: n = 7 within 2x of n = 6);
+   ``--before GIT_REF`` also times shortest with graph.py as of GIT_REF, query by query in
+   the same process. ``--latency-only`` skips step 2.
 """
 
 from __future__ import annotations
@@ -154,8 +156,44 @@ def timed(f, args_list) -> float:
     return (time.perf_counter() - t0) / len(args_list) * 1e3
 
 
-def latency(svc, rng, queries: int) -> None:
-    rows = []
+def before_atlas_class(ref: str):
+    """``Atlas`` as service/core/graph.py was at git ``ref``, loaded beside the current one
+    (same package, so it shares the other core modules) for a side-by-side timing."""
+    import importlib.util
+    import subprocess
+    import tempfile
+
+    root = Path(__file__).resolve().parents[1]
+    src = subprocess.run(["git", "-C", str(root), "show", f"{ref}:service/core/graph.py"],
+                         check=True, capture_output=True, text=True).stdout
+    path = Path(tempfile.mkdtemp()) / "graph_before.py"
+    path.write_text(src)
+    spec = importlib.util.spec_from_file_location("service.core._graph_before", path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod
+    spec.loader.exec_module(mod)
+    return mod.Atlas
+
+
+def timed_ab(svc, n, before, f, args_list) -> tuple[float, float]:
+    """ms per query of ``f`` with the current atlas of ``n`` and with ``before``, alternating
+    which goes first query by query so that load and warm caches hit both alike."""
+    now, t = svc.atlases[n], [0.0, 0.0]
+    for q, a in enumerate(args_list):
+        for k in ((0, 1) if q % 2 else (1, 0)):
+            svc.atlases[n] = (now, before)[k]
+            t0 = time.perf_counter()
+            f(*a)
+            t[k] += time.perf_counter() - t0
+    svc.atlases[n] = now
+    return t[0] / len(args_list) * 1e3, t[1] / len(args_list) * 1e3
+
+
+def latency(svc, rng, queries: int, before_ref: str | None = None) -> None:
+    rows, before = [], {}
+    if before_ref:
+        cls = before_atlas_class(before_ref)
+        before = {n: cls(svc.atlas(n).strat) for n in (6, 7)}
     for n in (6, 7):
         a = svc.atlas(n)
         pts = [rng.uniform(-1, 1, size=(n, 2)).tolist() for _ in range(queries)]
@@ -166,19 +204,34 @@ def latency(svc, rng, queries: int) -> None:
         to_state = [({"signs": s}, {"state": to_string(decode_many(sn[[k]], n)[0]), "kind": "sn"})
                     for s, k in zip(signs, rng.integers(0, sn.size, size=queries))]
         # warm the per-n caches (internal mask, state indices) before timing
-        svc.classify(pts[0]), svc.neighbors(signs[0]), svc.shortest(*pairs[0]), svc.shortest(*to_state[0])
-        rows.append((
-            n,
-            timed(svc.classify, [(p,) for p in pts]),
-            timed(svc.neighbors, [(s,) for s in signs]),
-            timed(svc.shortest, pairs),
-            timed(svc.shortest, to_state),
-        ))
-    print(f"{'':>4}  {'classify':>10}  {'neighbours':>10}  {'shortest':>10}  {'to sn state':>11}   (ms per query)")
+        for atlas in (a, before.get(n, a)):
+            svc.atlases[n] = atlas
+            svc.classify(pts[0]), svc.neighbors(signs[0]), svc.shortest(*pairs[0]), svc.shortest(*to_state[0])
+        svc.atlases[n] = a
+        row = [n, timed(svc.classify, [(p,) for p in pts]), timed(svc.neighbors, [(s,) for s in signs])]
+        if before:
+            row += [*timed_ab(svc, n, before[n], svc.shortest, pairs), *timed_ab(svc, n, before[n], svc.shortest, to_state)]
+        else:
+            row += [timed(svc.shortest, pairs), timed(svc.shortest, to_state)]
+        rows.append(row)
+    if not before:
+        print(f"{'':>4}  {'classify':>10}  {'neighbours':>10}  {'shortest':>10}  {'to sn state':>11}   (ms per query)")
+        for n, *v in rows:
+            print(f"n={n:<2}  " + "  ".join(f"{x:>10.3f}" for x in v[:3]) + f"  {v[3]:>11.3f}")
+        r = [b / a for a, b in zip(rows[0][1:], rows[1][1:])]
+        print("n7/n6 " + "  ".join(f"{x:>9.2f}x" for x in r[:3]) + f"  {r[3]:>10.2f}x   (target <= 2x)")
+        return
+    print(f"shortest: now against {before_ref} (ms per query, interleaved)")
+    print(f"{'':>4}  {'classify':>10}  {'neighbours':>10}  {'pair now':>10}  {'pair before':>11}  "
+          f"{'sn now':>10}  {'sn before':>10}")
     for n, *v in rows:
-        print(f"n={n:<2}  " + "  ".join(f"{x:>10.3f}" for x in v[:3]) + f"  {v[3]:>11.3f}")
+        print(f"n={n:<2}  " + "  ".join(f"{x:>10.3f}" for x in v[:3]) + f"  {v[3]:>11.3f}"
+              f"  {v[4]:>10.3f}  {v[5]:>10.3f}")
     r = [b / a for a, b in zip(rows[0][1:], rows[1][1:])]
-    print("n7/n6 " + "  ".join(f"{x:>9.2f}x" for x in r[:3]) + f"  {r[3]:>10.2f}x   (target <= 2x)")
+    print("n7/n6 " + "  ".join(f"{x:>9.2f}x" for x in r[:3]) + f"  {r[3]:>10.2f}x  {r[4]:>9.2f}x"
+          f"  {r[5]:>9.2f}x   (target <= 2x)")
+    v = rows[1]
+    print(f"n = 7 now over {before_ref}: {v[4] / v[3]:.2f}x faster to a stratum, {v[6] / v[5]:.2f}x to an sn state")
 
 
 def main(argv=None) -> int:
@@ -188,6 +241,9 @@ def main(argv=None) -> int:
     p.add_argument("--samples", type=int, default=20000)
     p.add_argument("--queries", type=int, default=200)
     p.add_argument("--seed", type=int, default=7)
+    p.add_argument("--latency-only", action="store_true", help="skip the checks of step 2")
+    p.add_argument("--before", metavar="GIT_REF",
+                   help="also time shortest with service/core/graph.py as of GIT_REF, interleaved")
     a = p.parse_args(argv)
     if a.build:
         from service.store.build import build_store
@@ -210,6 +266,9 @@ def main(argv=None) -> int:
     c = svc.build_info["counts"]["7"]
     print(f"n = 7: {c['strata']} strata, {c['adjacencies']} adjacencies, degree set {c['degree_set']}, "
           f"states {c['states']}")
+    if a.latency_only:
+        latency(svc, rng, a.queries, a.before)
+        return 0
     t0 = time.perf_counter()
     print(f"restrictions: {check_restrictions(a7, svc.atlas(6))} six-point restrictions are stored n = 6 strata")
     landed, total = check_random(svc, a7, rng, a.samples)
@@ -219,7 +278,7 @@ def main(argv=None) -> int:
     if orbits != c["states"]["sn"]:
         raise SystemExit(f"FAIL: Burnside gives {orbits} S_7 orbits, the store {c['states']['sn']} S_n-states")
     print(f"Burnside: {orbits} S_7 orbits = stored S_n-states  (checks {time.perf_counter() - t0:.1f} s)")
-    latency(svc, rng, a.queries)
+    latency(svc, rng, a.queries, a.before)
     print(f"peak RSS of this process: {rss_mb():.0f} MB")
     return 0
 

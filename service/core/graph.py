@@ -125,14 +125,18 @@ class _CsrRows:
     __slots__ = ("indptr", "nbr", "edge")
 
     def __init__(self, indptr: np.ndarray, nbr: np.ndarray, edge: np.ndarray):
-        self.indptr, self.nbr, self.edge = indptr, nbr, edge
+        # memoryviews of the arrays (no copy): indexing one gives a Python int and slicing one
+        # is a view, several times cheaper per row than numpy scalars and .tolist() in A*
+        self.indptr, self.nbr, self.edge = (
+            memoryview(np.ascontiguousarray(x)) for x in (indptr, nbr, edge)
+        )
 
     def __len__(self) -> int:
-        return self.indptr.size - 1
+        return len(self.indptr) - 1
 
     def __getitem__(self, u: int) -> list[tuple[int, int]]:
-        lo, hi = int(self.indptr[u]), int(self.indptr[u + 1])
-        return list(zip(self.nbr[lo:hi].tolist(), self.edge[lo:hi].tolist()))
+        lo, hi = self.indptr[u], self.indptr[u + 1]
+        return list(zip(self.nbr[lo:hi], self.edge[lo:hi]))
 
 
 @dataclass(frozen=True)
@@ -328,9 +332,21 @@ class Atlas:
         return i
 
     def members(self, kind: str, label: int) -> np.ndarray:
-        """Stratum indices of the state of ``kind`` labelled ``label``."""
+        """Stratum indices of the state of ``kind`` labelled ``label`` (ascending)."""
         s = self.state_index(kind, label)
-        return np.nonzero(self.state_of(kind) == s)[0]
+        order, starts = self._members_index(kind)
+        return order[starts[s] : starts[s + 1]].astype(np.int64)
+
+    def _members_index(self, kind: str) -> tuple[np.ndarray, np.ndarray]:
+        """(strata grouped by state, ascending within each; group starts), cached per kind:
+        one stable sort instead of a scan of every stratum per query (1.2 M at n = 7)."""
+        cache = self.__dict__.setdefault("_members_cache", {})
+        if kind not in cache:
+            labels, of = self._state_index(kind)
+            order = np.argsort(of, kind="stable").astype(np.int32 if of.size < 2**31 else np.int64)
+            starts = np.concatenate([[0], np.cumsum(np.bincount(of, minlength=labels.size))])
+            cache[kind] = (order, starts)
+        return cache[kind]
 
     def state_sizes(self, kind: str) -> np.ndarray:
         labels, inverse = self._state_index(kind)
@@ -391,30 +407,29 @@ class Atlas:
         (Avoiding every internal stratum is never useful: a wall crossing out of a stratum in
         convex position always puts the middle point of the wall inside the hull of the others.)
         """
-        targets = np.unique(np.asarray(list(targets), dtype=np.int64))
-        blocked = self._blocked(avoid)
-        self._check_ends(source, targets, blocked, "stratum", "strata")
-        targets = targets[~blocked[targets]]
+        targets = np.asarray(targets if isinstance(targets, np.ndarray) else list(targets), dtype=np.int64)
+        if targets.ndim != 1 or not (np.diff(targets) > 0).all():  # members() come sorted
+            targets = np.unique(targets)
+        avoid = None if avoid is None else np.asarray(list(avoid), dtype=np.int64)
+        # the avoided strata as a set and a mask of the targets: no array of every stratum per
+        # query (1.2 M at n = 7)
+        blocked = set() if avoid is None else set(avoid.tolist())
+        hit = np.zeros(targets.size, dtype=bool) if avoid is None else np.isin(targets, avoid)
+        self._check_ends(int(source) in blocked, targets, hit, "stratum", "strata")
+        targets = targets[~hit]
         edge_ok = None
         if movable is not None:
             edge_ok = self._movable(movable)[1]
             self._check_fixed(source, targets, movable)
-        # the avoided strata as a set: a list of every stratum per query is O(S) (1.2 M at n = 7)
-        return self._astar(int(source), targets, edge_ok, set(np.flatnonzero(blocked).tolist()), movable)
-
-    def _blocked(self, avoid) -> np.ndarray:
-        blocked = np.zeros(self.n_strata, dtype=bool)
-        if avoid is not None:
-            blocked[np.asarray(list(avoid), dtype=np.int64)] = True
-        return blocked
+        return self._astar(int(source), targets, edge_ok, blocked, movable)
 
     @staticmethod
-    def _check_ends(source, targets, blocked, what, whats):
+    def _check_ends(source_blocked: bool, targets, targets_blocked, what, whats):
         if targets.size == 0:
             raise NoPath("the target is empty", "empty-target", 0)
-        if blocked[source]:
+        if source_blocked:
             raise NoPath(f"the source {what} is itself avoided", "source-avoided", 0)
-        if blocked[targets].all():
+        if targets_blocked.all():
             raise NoPath(
                 f"every target {what} is avoided" if targets.size > 1 else f"the target {what} is avoided",
                 "target-avoided",
@@ -529,7 +544,7 @@ class Atlas:
         blocked = np.zeros(k, dtype=bool)
         if avoid is not None:
             blocked[np.asarray(list(avoid), dtype=np.int64)] = True
-        self._check_ends(source, np.asarray([target]), blocked, "state", "states")
+        self._check_ends(bool(blocked[source]), np.asarray([target]), blocked[[target]], "state", "states")
         adj = self._quotient_adjacency(kind, None if movable is None else frozenset(int(p) for p in movable))
         parent = {source: (-1, -1)}
         queue = deque([source])

@@ -253,3 +253,39 @@ def test_csr_matches_a_sort_of_both_directions():
             indptr, nbr, edge = _csr(ea, eb, size)
             assert np.array_equal(indptr, np.concatenate([[0], np.cumsum(np.bincount(src, minlength=size))]))
             assert np.array_equal(nbr, dst[order]) and np.array_equal(edge, eid[order])
+
+
+def test_members_grouping_matches_a_scan(atlases):
+    for n in (5, 6):
+        a = atlases[n]
+        for kind in ("sn", "sigma", "cyclic"):
+            of = a.state_of(kind)
+            for s, label in enumerate(a.state_labels(kind).tolist()):
+                got = a.members(kind, label)
+                assert got.dtype == np.int64 and got.tolist() == np.nonzero(of == s)[0].tolist()
+
+
+def test_csr_rows_match_the_list_rows_and_give_the_same_paths(atlases):
+    """n = 7 keeps the adjacency as memoryview CSR rows; the searches must not notice."""
+    from service.core.graph import _CsrRows
+
+    a = atlases[6]
+    b = Atlas(a.strat)
+    b._adj = _CsrRows(b._indptr, b._nbr, b._nbr_edge)
+    assert len(b._adj) == a.n_strata
+    for s in range(0, a.n_strata, 97):
+        assert b._adj[s] == a._adj[s] and all(type(x) is int for pair in b._adj[s] for x in pair)
+    rng = np.random.default_rng(3)
+    for _ in range(30):
+        u, v = (int(x) for x in rng.integers(0, a.n_strata, 2))
+        avoid = rng.integers(0, a.n_strata, 20).tolist()
+        avoid = [x for x in avoid if x not in (u, v)]
+        for kw in ({}, {"movable": [0, 2]}, {"avoid": avoid}):
+            try:
+                want = a.shortest_path(u, [v], **kw).steps
+            except NoPath as exc:
+                with pytest.raises(NoPath) as got:
+                    b.shortest_path(u, [v], **kw)
+                assert (got.value.reason, got.value.reachable) == (exc.reason, exc.reachable)
+                continue
+            assert b.shortest_path(u, [v], **kw).steps == want
