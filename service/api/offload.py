@@ -132,7 +132,10 @@ class WorkPool:
                         loop.run_until_complete(loop.create_task(coro, context=job.context))
                     except BaseException as exc:  # handed to the main loop, which answers or logs
                         error = exc
-                job.loop.call_soon_threadsafe(self._finished, job, error)
+                try:
+                    job.loop.call_soon_threadsafe(self._finished, job, error)
+                except RuntimeError:  # the request's loop is closed (shutdown): nobody waits for it
+                    log.debug("work finished after its event loop closed", extra={"path": job.scope.get("path")})
         finally:
             loop.close()
 

@@ -279,3 +279,37 @@ def test_rate_limited_log():
     assert [f.filter(r) for r in recs] == [True] * 3 + [False] * 7
     access = logging.LogRecord("clothstrata.access", 20, __file__, 1, "request", (), None)
     assert all(f.filter(access) for _ in range(10))
+
+
+def test_a_worker_survives_a_request_whose_loop_closed():
+    """A job finishing after its event loop closed (shutdown, a client's test loop) must not
+    kill the worker thread: the pool would shrink for good."""
+    from service.api.offload import WorkPool, _Job
+    from service.ops.deadline import WorkToken
+
+    async def app(scope, receive, send):
+        await send({"type": "http.response.start", "status": 200, "headers": []})
+        await send({"type": "http.response.body", "body": b"ok"})
+
+    pool = WorkPool(threads=1, max_pending=4, timeout=5.0)
+    pool._start()
+    dead = asyncio.new_event_loop()
+    dead.close()
+    quiet = _Job(lambda s, r, se: asyncio.sleep(0), {"type": "http", "path": "/x"}, b"", None, dead,
+                 WorkToken(5.0), None)
+    pool._queue.put(quiet)
+    sent = []
+
+    async def one():
+        async def receive():
+            await asyncio.sleep(10)
+
+        async def send(message):
+            sent.append(message)
+
+        await pool.run(app, {"type": "http", "path": "/y"}, b"", receive, send)
+
+    asyncio.run(asyncio.wait_for(one(), 5))
+    assert [m["type"] for m in sent] == ["http.response.start", "http.response.body"]
+    assert all(t.is_alive() for t in pool._workers)
+    pool.close()
