@@ -7,9 +7,8 @@ sequence of wall crossings to a target stratum, to the nearest member of a state
 states of a kind on the quotient graph. Everything here is 0-based and works on integer codes;
 the edges (``service.ops``, the API) turn codes into ``+``/``-`` strings and add 1 to labels.
 
-The shortest transition over strata is A* with the Hamming distance to the target set as the
-heuristic. Every wall crossing flips exactly one sign, so that distance changes by at most one
-per step: the heuristic is consistent and the first path popped at a target is a shortest one.
+The searches live in :mod:`service.core.search` (mixed into :class:`Atlas`): A* over strata with
+the Hamming distance to the target set as a consistent heuristic, BFS over a kind's quotient graph.
 
 >>> from service.core.model import Stratification
 >>> import numpy as np
@@ -27,8 +26,6 @@ per step: the heuristic is consistent and the first path popped at a target is a
 
 from __future__ import annotations
 
-import heapq
-from collections import deque
 from dataclasses import dataclass
 from functools import cached_property
 from itertools import combinations
@@ -39,6 +36,7 @@ import numpy as np
 from .errors import InvalidInput, NoPath, NotAStratum
 from .model import Stratification
 from .signs import decode, decode_many, n_triples, to_string, triple_index, triples
+from .search import Path, Search
 from .states import state_graph
 
 __all__ = [
@@ -154,24 +152,7 @@ class Neighbor:
         return alignment(self.triple, self.middle)
 
 
-@dataclass(frozen=True)
-class Path:
-    """A shortest transition: ``steps`` are (node, edge) pairs, edge -1 for the start.
-
-    Over strata a node is a stratum index and an edge an index into the stratification's edges.
-    Over a state kind a node is a state index (into :meth:`Atlas.state_labels`) and the edge is
-    the lowest-numbered allowed stratum adjacency that realises the step.
-    """
-
-    steps: list[tuple[int, int]]
-    expanded: int
-
-    @property
-    def length(self) -> int:
-        return len(self.steps) - 1
-
-
-class Atlas:
+class Atlas(Search):
     """Lookups and graph searches over one stratification (built once, then read-only)."""
 
     def __init__(self, strat: Stratification):
@@ -389,204 +370,6 @@ class Atlas:
             "nodes": [{**g.nodes[c], "self_loop": g.has_edge(c, c), "id": name[c]} for c in g.nodes],
             "links": [{**d, "source": name[a], "target": name[b]} for a, b, d in g.edges(data=True)],
         }
-
-    # ---- shortest transitions ------------------------------------------------------------
-    def shortest_path(
-        self,
-        source: int,
-        targets,
-        *,
-        movable=None,
-        avoid=None,
-    ) -> Path:
-        """A shortest sequence of wall crossings from stratum ``source`` to any of ``targets``.
-
-        ``movable``: 0-based points allowed to move; every crossing's triple must contain one
-        (None: all). ``avoid``: stratum indices the path may not visit. Raises :class:`NoPath`.
-
-        (Avoiding every internal stratum is never useful: a wall crossing out of a stratum in
-        convex position always puts the middle point of the wall inside the hull of the others.)
-        """
-        targets = np.asarray(targets if isinstance(targets, np.ndarray) else list(targets), dtype=np.int64)
-        if targets.ndim != 1 or not (np.diff(targets) > 0).all():  # members() come sorted
-            targets = np.unique(targets)
-        avoid = None if avoid is None else np.asarray(list(avoid), dtype=np.int64)
-        # the avoided strata as a set and a mask of the targets: no array of every stratum per
-        # query (1.2 M at n = 7)
-        blocked = set() if avoid is None else set(avoid.tolist())
-        hit = np.zeros(targets.size, dtype=bool) if avoid is None else np.isin(targets, avoid)
-        self._check_ends(int(source) in blocked, targets, hit, "stratum", "strata")
-        targets = targets[~hit]
-        edge_ok = None
-        if movable is not None:
-            edge_ok = self._movable(movable)[1]
-            self._check_fixed(source, targets, movable)
-        return self._astar(int(source), targets, edge_ok, blocked, movable)
-
-    @staticmethod
-    def _check_ends(source_blocked: bool, targets, targets_blocked, what, whats):
-        if targets.size == 0:
-            raise NoPath("the target is empty", "empty-target", 0)
-        if source_blocked:
-            raise NoPath(f"the source {what} is itself avoided", "source-avoided", 0)
-        if targets_blocked.all():
-            raise NoPath(
-                f"every target {what} is avoided" if targets.size > 1 else f"the target {what} is avoided",
-                "target-avoided",
-                0,
-            )
-
-    def _check_fixed(self, source: int, targets: np.ndarray, movable) -> None:
-        """NoPath at once when every target differs from the source on a wall of fixed points."""
-        moving = set(int(p) for p in movable)
-        t = n_triples(self.n)
-        fixed = [
-            p for p, tri in enumerate(self._triples.tolist()) if not moving.intersection(tri)
-        ]
-        if not fixed:
-            return
-        mask = sum(1 << (t - 1 - p) for p in fixed)
-        src = self._code_list[source]
-        differ = [(self._code_list[v] ^ src) & mask for v in targets.tolist()]
-        if all(differ):
-            p = next(q for q in fixed if differ[0] >> (t - 1 - q) & 1)
-            tri = "".join(str(x + 1) for x in self._triples[p])
-            raise NoPath(
-                f"the sign of d{tri} differs between the source and "
-                + ("the target" if len(differ) == 1 else "every target")
-                + f", but none of points {', '.join(tri)} may move",
-                "fixed-wall",
-                0,
-            )
-
-    def _heuristic(self, targets: np.ndarray):
-        codes = self._code_list
-        tcodes = self.codes[targets]
-        if tcodes.size == 1:
-            t = int(tcodes[0])
-            return lambda v: (codes[v] ^ t).bit_count()
-        if tcodes.size <= 16:
-            tl = tcodes.tolist()
-            return lambda v: min((codes[v] ^ t).bit_count() for t in tl)
-        cache: dict[int, int] = {}
-
-        def h(v: int) -> int:
-            r = cache.get(v)
-            if r is None:
-                r = cache[v] = int(np.bitwise_count(tcodes ^ codes[v]).min())
-            return r
-
-        return h
-
-    def _astar(self, source, targets, edge_ok, blocked, movable) -> Path:
-        is_target = set(targets.tolist())
-        h = self._heuristic(targets)
-        adj = self._adj
-        g = {source: 0}
-        parent = {source: (-1, -1)}
-        heap = [(h(source), 0, source)]
-        closed = set()
-        while heap:
-            _, neg_g, u = heapq.heappop(heap)
-            if u in closed:
-                continue
-            if u in is_target:
-                return Path(self._unwind(parent, u), len(closed) + 1)
-            closed.add(u)
-            nv = 1 - neg_g
-            for v, e in adj[u]:
-                if v in blocked or (edge_ok is not None and not edge_ok[e]):
-                    continue
-                if nv < g.get(v, 1 << 30):
-                    g[v] = nv
-                    parent[v] = (u, e)
-                    heapq.heappush(heap, (nv + h(v), -nv, v))
-        raise NoPath(
-            self._why(len(closed), movable, "strata"), "unreachable", len(closed)
-        )
-
-    @staticmethod
-    def _why(reachable: int, movable, whats: str) -> str:
-        moving = ""
-        if movable is not None:
-            pts = [str(p + 1) for p in sorted(movable)]
-            moving = f" when only point{'s' if len(pts) > 1 else ''} {', '.join(pts)} may move"
-        what = whats if reachable != 1 else {"strata": "stratum", "states": "state"}[whats]
-        return (
-            f"no sequence of allowed wall crossings reaches the target{moving}: "
-            f"the {reachable} {what} reachable from the source {'contain' if reachable != 1 else 'is not'} "
-            + ("none of it" if reachable != 1 else "in it")
-        )
-
-    @staticmethod
-    def _unwind(parent, u) -> list[tuple[int, int]]:
-        steps = []
-        while u != -1:
-            p, e = parent[u]
-            steps.append((u, e))
-            u = p
-        return steps[::-1]
-
-    def shortest_state_path(
-        self,
-        kind: str,
-        source: int,
-        target: int,
-        *,
-        movable=None,
-        avoid=None,
-    ) -> Path:
-        """A shortest path between states of ``kind`` (indices into :meth:`state_labels`) on
-        the quotient graph; each step's edge is the lowest allowed stratum adjacency realising
-        it. ``avoid``: state indices. Self-loops are never steps."""
-        labels, of = self._state_index(kind)
-        k = labels.size
-        blocked = np.zeros(k, dtype=bool)
-        if avoid is not None:
-            blocked[np.asarray(list(avoid), dtype=np.int64)] = True
-        self._check_ends(bool(blocked[source]), np.asarray([target]), blocked[[target]], "state", "states")
-        adj = self._quotient_adjacency(kind, None if movable is None else frozenset(int(p) for p in movable))
-        parent = {source: (-1, -1)}
-        queue = deque([source])
-        while queue:
-            u = queue.popleft()
-            if u == target:
-                return Path(self._unwind(parent, u), len(parent))
-            for v, e in adj.get(u, ()):
-                if v not in parent and not blocked[v]:
-                    parent[v] = (u, e)
-                    queue.append(v)
-        raise NoPath(self._why(len(parent), movable, "states"), "unreachable", len(parent))
-
-    def _quotient_adjacency(self, kind: str, movable: frozenset | None) -> dict[int, list[tuple[int, int]]]:
-        """State index -> [(neighbour state, lowest allowed stratum edge realising it)], the
-        quotient graph of ``kind`` restricted to the edges ``movable`` may cross; cached per
-        (kind, movable set), the most recent 256 of them."""
-        cache = self.__dict__.setdefault("_quotient_cache", {})
-        key = (kind, movable)
-        adj = cache.pop(key, None)
-        if adj is None:
-            labels, of = self._state_index(kind)
-            k = labels.size
-            ea = np.asarray(self.strat.edge_a, dtype=np.int64)
-            eb = np.asarray(self.strat.edge_b, dtype=np.int64)
-            ok = of[ea] != of[eb]
-            if movable is not None:
-                ok &= self._movable(movable)[0]
-            edges = np.nonzero(ok)[0]
-            sa, sb = of[ea[edges]], of[eb[edges]]
-            lo, hi = np.minimum(sa, sb), np.maximum(sa, sb)
-            keys, first = np.unique(lo * k + hi, return_index=True)
-            rep = edges[first]
-            adj = {}
-            for key2, e in zip(keys.tolist(), rep.tolist()):
-                a, b = divmod(key2, k)
-                adj.setdefault(a, []).append((b, e))
-                adj.setdefault(b, []).append((a, e))
-            if len(cache) >= 256:
-                cache.pop(next(iter(cache)))
-        cache[key] = adj  # most recently used last
-        return adj
 
     def edge_endpoints_in(self, edge: int, from_node: int) -> tuple[int, int]:
         """(from, to) stratum indices of ``edge``, oriented to leave stratum ``from_node``."""
