@@ -147,14 +147,12 @@ class ClassifyOps(ServiceBase):
             out["probabilities"] = self._probabilities(q, noise_spec, out)
         return out
 
-    def _classify_plane(self, q: np.ndarray, warnings: list[str], tolerance: float) -> dict:
-        n = q.shape[0]
-        s = orientation_signs(q)
-        degenerate = (s == 0) | (near_walls(q, tolerance) if tolerance > 0 else False)
+    def _classify_answer(self, n: int, signs: str, degenerate: np.ndarray, warnings: list[str], occluded: list[int]) -> dict:
+        """The classify answer before the store is consulted: no stratum, nothing consistent yet."""
         tri = triples(n)
-        out: dict[str, Any] = {
+        return {
             "n": n,
-            "signs": to_string(s),
+            "signs": signs,
             "degenerate": [[a + 1 for a in tri[t]] for t in np.nonzero(degenerate)[0].tolist()],
             "stored": n in self.atlases,
             "stratum": None,
@@ -165,9 +163,15 @@ class ClassifyOps(ServiceBase):
             "valid": None,
             "note": None,
             "warnings": warnings,
-            "occluded": [],
+            "occluded": occluded,
             "probabilities": None,
         }
+
+    def _classify_plane(self, q: np.ndarray, warnings: list[str], tolerance: float) -> dict:
+        n = q.shape[0]
+        s = orientation_signs(q)
+        degenerate = (s == 0) | (near_walls(q, tolerance) if tolerance > 0 else False)
+        out = self._classify_answer(n, to_string(s), degenerate, warnings, [])
         if n not in self.atlases or degenerate.any():
             out["valid"] = find_violation(s) is None if n <= 12 else None
         else:
@@ -224,22 +228,7 @@ class ClassifyOps(ServiceBase):
         chars = np.array(list(to_string(np.where(unknown, 1, s))))
         chars[unknown] = "?"
         names = ", ".join(f"p{i + 1}" for i in occluded)
-        out: dict[str, Any] = {
-            "n": n,
-            "signs": "".join(chars.tolist()),
-            "degenerate": [[a + 1 for a in tri[t]] for t in np.nonzero(wall)[0].tolist()],
-            "stored": n in self.atlases,
-            "stratum": None,
-            "consistent": [],
-            "consistent_count": 0,
-            "states": {},
-            "possible": {},
-            "valid": None,
-            "note": None,
-            "warnings": warnings,
-            "occluded": [i + 1 for i in occluded],
-            "probabilities": None,
-        }
+        out = self._classify_answer(n, "".join(chars.tolist()), wall, warnings, [i + 1 for i in occluded])
         if n not in self.atlases:
             out["note"] = f"{names} occluded, and no stored stratum exists for n={n}: the store holds {self._held()}"
             return out
