@@ -18,7 +18,6 @@ from __future__ import annotations
 import json
 import os
 import sqlite3
-import warnings
 from pathlib import Path
 from urllib.parse import quote
 
@@ -27,11 +26,11 @@ from sqlalchemy import create_engine, inspect, select, text
 from sqlalchemy.engine import Engine
 from sqlalchemy.exc import SQLAlchemyError
 
-from service.core.model import Stratification, Transported
-from service.core.signs import triples
+from service.core.model import Stratification
 
 from . import models as m
-from .content import ContentHasher, sign_strings
+from .compact_read import CompactReads, _array, _points
+from .content import ContentHasher
 from .errors import StoreUnavailable
 from .paths import display_url, resolve_url, sqlite_path
 
@@ -83,7 +82,7 @@ def open_store(url_or_path: str | os.PathLike | None = None, *, verify: bool = T
     return reader
 
 
-class StoreReader:
+class StoreReader(CompactReads):
     """A verified, read-only view of one store. Thread-safe (one pooled engine)."""
 
     def __init__(self, engine: Engine, url: str):
@@ -316,96 +315,6 @@ class StoreReader:
             extra=extra,
         )
 
-    def _load_compact(self, n: int) -> Stratification:
-        info = self._info
-        arrays = self._compact_arrays(n)
-        with self._connect() as conn:
-            orbits = conn.execute(
-                text("SELECT witness FROM orbit_witnesses WHERE n = :n ORDER BY orbit"), {"n": n}
-            ).all()
-            walls = conn.execute(
-                text("SELECT witness FROM wall_witnesses WHERE n = :n ORDER BY wall"), {"n": n}
-            ).all()
-        try:
-            codes = arrays["codes"].astype(np.int64)
-            perm = arrays["witness_perm"]
-            edge_a = arrays["edge_a"].astype(np.int64)
-            states = {k.split(":", 1)[1]: v.astype(np.int64) for k, v in arrays.items() if k.startswith("state:")}
-            strat = Stratification(
-                n=n,
-                mode=info["parameters"]["mode"],
-                codes=codes,
-                witnesses=Transported(_points([r[0] for r in orbits], n), arrays["witness_orbit"], perm),
-                edge_a=edge_a,
-                edge_b=arrays["edge_b"].astype(np.int64),
-                edge_triple=arrays["edge_triple"].astype(np.int64),
-                edge_middle=arrays["edge_middle"].astype(np.int64),
-                edge_witness=Transported(_points([r[0] for r in walls], n), arrays["edge_wall"], perm[edge_a]),
-                states=states,
-                timings=dict(info.get("timings", {}).get("core", {}).get(str(n), {})),
-                extra=dict(info.get("extra", {}).get(str(n), {})),
-            )
-        except (KeyError, ValueError, IndexError) as exc:
-            raise StoreUnavailable(f"the compact arrays of n={n} are incomplete ({exc})", "incomplete") from None
-        return strat
-
-    def _compact_arrays(self, n: int) -> dict[str, np.ndarray]:
-        """The ``arrays`` rows of n by name (read once per reader)."""
-        cache = self.__dict__.setdefault("_arrays", {})
-        if n not in cache:
-            arrays = {}
-            with self._connect() as conn:
-                result = conn.exec_driver_sql(
-                    "SELECT name, dtype, shape, data FROM arrays WHERE n = %d ORDER BY idx" % int(n)
-                )
-                try:
-                    for name, dt, shape, data in result.cursor.fetchall():
-                        arrays[name] = _array(dt, shape, data)
-                finally:
-                    result.close()
-            cache[n] = arrays
-        return cache[n]
-
-    def _compact_stratum(self, n: int, code: int) -> dict | None:
-        s = self.load(n)
-        i = s.index_of(int(code))
-        if i < 0:
-            return None
-        states = {k: {r["label"]: r for r in self.states(n, k)} for k in s.states}
-        return {
-            "n": n,
-            "code": int(code),
-            "signs": sign_strings(s.codes[[i]], n)[0],
-            "minus_count": int(code).bit_count(),
-            "degree": int(np.count_nonzero(s.edge_a == i) + np.count_nonzero(s.edge_b == i)),
-            "witness": s.witnesses[i].tolist(),
-            "states": {
-                k: {x: states[k][int(s.states[k][i])][x] for x in ("id", "label", "label_signs", "size")}
-                for k in s.states
-            },
-        }
-
-    def _compact_neighbours(self, n: int, code: int) -> list[dict]:
-        s = self.load(n)
-        i = s.index_of(int(code))
-        if i < 0:
-            return []
-        T = triples(n)
-        edges = np.concatenate([np.flatnonzero(s.edge_a == i), np.flatnonzero(s.edge_b == i)])
-        other = np.where(s.edge_a[edges] == i, s.edge_b[edges], s.edge_a[edges])
-        out = []
-        for e, j in sorted(zip(edges.tolist(), other.tolist()), key=lambda x: int(s.codes[x[1]])):
-            pos = int(s.edge_triple[e])
-            out.append({
-                "code": int(s.codes[j]),
-                "signs": sign_strings(s.codes[[j]], n)[0],
-                "triple": tuple(x + 1 for x in T[pos]),
-                "triple_pos": pos,
-                "middle": int(s.edge_middle[e]) + 1,
-                "witness": s.edge_witness[e].tolist(),
-            })
-        return out
-
     # ------------------------------------------------------------------ lookups
 
     def stratum(self, n: int, code: int) -> dict | None:
@@ -518,28 +427,3 @@ class StoreReader:
                 {"n": n, "kind": kind},
             ).all()
         return [{"a": int(a), "b": int(b), "count": int(c)} for a, b, c in rows]
-
-
-def _array(dtype: str, shape: str, data) -> np.ndarray:
-    """One stored numpy array (read-only view of the row's bytes)."""
-    dims = tuple(int(x) for x in shape.split(",")) if shape else ()
-    return np.frombuffer(bytes(data), dtype=np.dtype(dtype)).reshape(dims)
-
-
-_BRACKETS = str.maketrans("[]", "  ")
-
-
-def _points(texts: list[str], n: int) -> np.ndarray:
-    """Stored witnesses (JSON ``[[x,y],...]`` of integers) as one (S, n, 2) int64 array."""
-    if not texts:
-        return np.zeros((0, n, 2), dtype=np.int64)
-    flat = ",".join(texts).translate(_BRACKETS)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")  # a malformed number is an error, not a short read
-        try:
-            values = np.fromstring(flat, dtype=np.int64, sep=",")
-        except (DeprecationWarning, ValueError):
-            values = None
-    if values is None or values.shape[0] != len(texts) * n * 2:
-        raise StoreUnavailable(f"a stored witness of n={n} is not {n} integer points", "incomplete")
-    return values.reshape(len(texts), n, 2)
