@@ -47,6 +47,7 @@ __all__ = [
     "NotAStratum",
     "alignment",
     "internal_mask",
+    "link_sub_atlases",
 ]
 
 
@@ -135,6 +136,18 @@ class _CsrRows:
     def __getitem__(self, u: int) -> list[tuple[int, int]]:
         lo, hi = self.indptr[u], self.indptr[u + 1]
         return list(zip(self.nbr[lo:hi], self.edge[lo:hi]))
+
+
+def link_sub_atlases(atlases, min_strata: int = _LIST_MAX) -> None:
+    """Give every atlas of more than ``min_strata`` strata (n = 7) the subset bound of
+    :mod:`service.core.bounds` from the (n - 1)-point atlas, when that one is loaded.
+
+    Below that size the Hamming A* expands a few dozen strata and the bound's tables would
+    cost more than they save."""
+    for n, atlas in atlases.items():
+        sub = atlases.get(n - 1)
+        if sub is not None and atlas.n_strata > min_strata and sub.n_strata < 1 << 16:
+            atlas.use_subset_bound(sub)
 
 
 @dataclass(frozen=True)

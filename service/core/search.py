@@ -4,7 +4,15 @@
 reads the atlas's compact adjacency (``_adj``, CSR rows), its movable-edge masks and its state
 indices, and never changes them. The heuristic over strata is the Hamming distance to the target
 set: every wall crossing flips exactly one sign, so it is consistent and the first path popped at
-a target is a shortest one.
+a target is a shortest one. With a :class:`~service.core.bounds.SubsetBound` attached
+(:meth:`Search.use_subset_bound`, the served n = 7 atlas) a single target uses that stronger
+consistent bound instead.
+
+Each search first descends: a depth-first walk that only takes crossings lowering the bound by
+one (neighbours in ascending order), which reaches a target in exactly h(source) crossings when
+such a path exists; that path is shortest since h is a lower bound. Only when the descent fails
+does A* run. To a set of targets (a state's members) the descent aims at the members nearest in
+Hamming distance, whose bound is cheap; A* then uses the minimum over all members.
 """
 
 from __future__ import annotations
@@ -41,6 +49,16 @@ class Path:
 class Search:
     """Shortest paths; mixed into :class:`~service.core.graph.Atlas`."""
 
+    #: the subset bound used for single targets (None: the Hamming distance)
+    _bound = None
+
+    def use_subset_bound(self, sub) -> None:
+        """Search single targets with :class:`~service.core.bounds.SubsetBound` built from the
+        (n - 1)-point atlas ``sub`` (memory: 2 bytes per stratum and point, K^2 / 4 bytes)."""
+        from .bounds import SubsetBound
+
+        self._bound = SubsetBound(self, sub)
+
     def shortest_path(
         self,
         source: int,
@@ -71,7 +89,55 @@ class Search:
         if movable is not None:
             edge_ok = self._movable(movable)[1]
             self._check_fixed(source, targets, movable)
-        return self._astar(int(source), targets, edge_ok, blocked, movable)
+        source = int(source)
+        if targets.size == 1:
+            t = int(targets[0])
+            h = self._heuristic(targets) if self._bound is None else self._bound.heuristic(t)
+            near, h_near = {t}, h
+        else:
+            d = np.bitwise_count(self.codes[targets] ^ self.codes[source])
+            nearest = targets[d == d.min()]
+            near, h_near, h = set(nearest.tolist()), self._heuristic(nearest), None
+        steps, descended = self._descend(source, near, h_near, edge_ok, blocked)
+        if steps is not None:
+            return Path(steps, descended)
+        return self._astar(source, targets, edge_ok, blocked, movable, h, descended)
+
+    def _descend(self, source: int, near: set, h, edge_ok, blocked):
+        """(steps, expanded): a path of exactly h(source) crossings to ``near`` through
+        neighbours lowering h by one each (the first in adjacency order), or (None, expanded).
+
+        h is consistent and has the parity of the Hamming distance, so a neighbour's h is one
+        less or one more; a node found dead ends at its h and stays dead."""
+        if source in near:
+            return [(source, -1)], 1
+        adj = self._adj
+        path = [(source, -1)]
+        rest = [h(source)]
+        todo = [iter(adj[source])]
+        dead = set()
+        expanded = 1
+        while todo:
+            r = rest[-1] - 1
+            for v, e in todo[-1]:
+                if v in dead or v in blocked or (edge_ok is not None and not edge_ok[e]):
+                    continue
+                if r == 0:
+                    if v in near:
+                        path.append((v, e))
+                        return path, expanded
+                    continue
+                if h(v) == r:
+                    path.append((v, e))
+                    rest.append(r)
+                    todo.append(iter(adj[v]))
+                    expanded += 1
+                    break
+            else:
+                dead.add(path.pop()[0])
+                rest.pop()
+                todo.pop()
+        return None, expanded
 
     @staticmethod
     def _check_ends(source_blocked: bool, targets, targets_blocked, what, whats):
@@ -128,9 +194,9 @@ class Search:
 
         return h
 
-    def _astar(self, source, targets, edge_ok, blocked, movable) -> Path:
+    def _astar(self, source, targets, edge_ok, blocked, movable, h=None, expanded=0) -> Path:
         is_target = set(targets.tolist())
-        h = self._heuristic(targets)
+        h = self._heuristic(targets) if h is None else h
         adj = self._adj
         g = {source: 0}
         parent = {source: (-1, -1)}
@@ -141,7 +207,7 @@ class Search:
             if u in closed:
                 continue
             if u in is_target:
-                return Path(self._unwind(parent, u), len(closed) + 1)
+                return Path(self._unwind(parent, u), expanded + len(closed) + 1)
             closed.add(u)
             nv = 1 - neg_g
             for v, e in adj[u]:

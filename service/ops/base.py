@@ -11,7 +11,7 @@ import numpy as np
 
 from ..core.chirotope import find_violation
 from ..core.errors import ClothstrataError, InvalidInput, NotRealisable
-from ..core.graph import Atlas, NotAStratum
+from ..core.graph import Atlas, NotAStratum, link_sub_atlases
 from ..core.model import KIND_DESCRIPTIONS, Stratification
 from ..core.signs import encode, from_string, n_from_length, triples
 
@@ -64,6 +64,7 @@ class ServiceBase:
         if not strata:
             raise InvalidInput("a service needs at least one stratification")
         self.atlases = {int(n): Atlas(s) for n, s in sorted(strata.items())}
+        link_sub_atlases(self.atlases)  # the n = 7 shortest-path bound from n = 6
         self.build_info = dict(build_info or {})
         self.limits = limits or Limits()
 
