@@ -17,8 +17,10 @@ Two paths, chosen per triple:
    adaptive ``orient2d`` (1997) in stages, each ending as soon as its error bound decides:
    A) the float determinant of the scaled values (this decides most triples that were only
    undecided because their products overflowed or underflowed: subnormal points, points near
-   1e300); B) the exact head expansion ``acx*bcy - acy*bcx`` (exact, hence final, when the four
-   subtraction tails are zero); C) the first-order tail correction; D) the full 16-term expansion.
+   1e300); then the short exact path where the four subtraction tails are zero (the differences
+   are exact, and by the monotonicity of rounding the float determinant's sign is exact unless
+   it is 0, when the two products' error terms decide); otherwise B) the exact head expansion
+   ``acx*bcy - acy*bcx``; C) the first-order tail correction; D) the full 16-term expansion.
 2. **Exponent-split path**, for triples whose coordinates span more than about 2**906 (points
    near 1e300 together with points near 1e-300 in one triple). First two cheap exits: two
    coincident points or three equal x (or y) give 0; the float filter on the cyclic rotation
@@ -43,7 +45,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["exact_signs", "two_sum", "two_product", "expansion_sign"]
+__all__ = ["exact_signs", "exact_six", "exact_block", "finish_pending", "two_sum", "two_product", "expansion_sign"]
 
 _EPS = 2.0**-53
 _CCW_A = (3.0 + 16.0 * _EPS) * _EPS
@@ -107,34 +109,54 @@ def exact_signs(ax, ay, bx, by, cx, cy, filtered=None) -> np.ndarray:
     skipped for them (it would fail again). It only saves time: the result is exact either way.
     """
     six = np.stack([np.asarray(v, dtype=np.float64) for v in (ax, ay, bx, by, cx, cy)])
+    return exact_six(six, filtered)
+
+
+def exact_six(six: np.ndarray, filtered=None) -> np.ndarray:
+    """:func:`exact_signs` of a (6, R) float64 array of rows ax, ay, bx, by, cx, cy."""
     r = six.shape[1]
-    out = np.zeros(r, dtype=np.int8)
+    out = np.empty(r, dtype=np.int8)
     filtered = np.zeros(r, dtype=bool) if filtered is None else np.asarray(filtered, dtype=bool)
-    full: list = []
+    pending: list = []
     with np.errstate(over="ignore", under="ignore", invalid="ignore"):
         for lo in range(0, r, _BLOCK):
-            found: list = []
-            out[lo : lo + _BLOCK] = _block(six[:, lo : lo + _BLOCK], filtered[lo : lo + _BLOCK], found)
-            full += [(lo + rows, args) for rows, args in found]
-        if full:  # stage D, once for every block: it is rare, and costs ~1000 numpy calls
-            rows = np.concatenate([f[0] for f in full])
-            out[rows] = _full(*(np.concatenate([f[1][i] for f in full]) for i in range(8)))
+            hi = min(lo + _BLOCK, r)
+            out[lo:hi] = exact_block(six[:, lo:hi], filtered[lo:hi], pending, np.arange(lo, hi))
+        finish_pending(pending, out)
     return out
+
+
+def exact_block(six: np.ndarray, filtered: np.ndarray, pending: list, where: np.ndarray) -> np.ndarray:
+    """Signs of one block of (6, R) triples, except those needing the full expansion (stage D):
+    left 0 and recorded in ``pending`` under their positions ``where`` (an (R,) index array), for
+    :func:`finish_pending` to decide in one vectorised pass over all blocks (stage D costs about
+    1000 numpy calls, whatever the number of rows). Call under ``np.errstate(all="ignore")``.
+    """
+    found: list = []
+    out = _block(six, filtered, found)
+    pending += [(where[rows], args) for rows, args in found]
+    return out
+
+
+def finish_pending(pending: list, out: np.ndarray) -> None:
+    """Stage D for every row that :func:`exact_block` left in ``pending``, written into ``out``."""
+    if pending:
+        rows = np.concatenate([f[0] for f in pending])
+        out[rows] = _full(*(np.concatenate([f[1][i] for f in pending]) for i in range(8)))
 
 
 def _block(six: np.ndarray, filtered: np.ndarray, full: list) -> np.ndarray:
     """Signs of one block of (6, R) triples; rows needing the full expansion are appended to
     ``full`` (as (rows, arguments)) and left 0, for one vectorised pass over all blocks."""
-    out = np.zeros(six.shape[1], dtype=np.int8)
     mag = np.abs(six)
-    top = mag.max(axis=0)
-    if top.max() <= 2.0**_TOP and np.where(mag == 0, np.inf, mag).min() >= _WINDOW_LO:
+    if mag.max() <= 2.0**_TOP and not ((mag < _WINDOW_LO) & (mag != 0)).any():
         # the whole block is inside the window as given: no scaling, no second filter
         w, rows, args = _adaptive(six)
         if rows.size:
             full.append((rows, args))
         return w
-    k = _TOP - np.frexp(top)[1]
+    out = np.zeros(six.shape[1], dtype=np.int8)
+    k = _TOP - np.frexp(mag.max(axis=0))[1]
     scaled = np.ldexp(six, k[None, :])
     todo = np.ones(six.shape[1], dtype=bool)
     retry = np.nonzero(~filtered)[0]
@@ -193,37 +215,64 @@ def _rotate_smallest_last(six: np.ndarray) -> np.ndarray:
 
 def _adaptive(s: np.ndarray):
     """Shewchuk's orient2d stages A-C on (6, R) scaled coordinates inside the window; returns
-    the signs, the rows left for stage D (the full expansion) and their arguments."""
+    the signs, the rows left for stage D (the full expansion) and their arguments.
+
+    First the short exact path: where the four subtraction tails are zero the differences are
+    exact, and rounding is monotone, so ``fl(acx*bcy) > fl(acy*bcx)`` implies
+    ``acx*bcy > acy*bcx``: the float determinant's sign is exact unless it is 0, when the two
+    products rounded to the same float and the exact difference of their error terms decides.
+    Only the other triples (a tail is nonzero) build the head expansion of stage B.
+    """
     ax, ay, bx, by, cx, cy = s
     acx, bcx, acy, bcy = ax - cx, bx - cx, ay - cy, by - cy
-    left, left_t = two_product(acx, bcy)
-    right, right_t = two_product(acy, bcx)
-    detsum = np.abs(left) + np.abs(right)
-    # A (the float determinant), then B: the head expansion left + left_t - right - right_t
-    b = _two_two_diff(left, left_t, right, right_t)
-    est = b[0] + b[1] + b[2] + b[3]
     acx_t = _diff_tail(ax, cx, acx)
     bcx_t = _diff_tail(bx, cx, bcx)
     acy_t = _diff_tail(ay, cy, acy)
     bcy_t = _diff_tail(by, cy, bcy)
-    no_tail = (acx_t == 0) & (bcx_t == 0) & (acy_t == 0) & (bcy_t == 0)
+    left = acx * bcy
+    right = acy * bcx
     det = left - right
-    a_ok = np.abs(det) > _CCW_A * detsum
-    # without tails B is the exact determinant, and the sign of its estimate (summed from the
-    # smallest component of a nonoverlapping expansion) is its sign, as in Shewchuk's code
-    out = np.where(a_ok, np.sign(det), np.sign(est)).astype(np.int8)
-    decided = no_tail | (np.abs(est) >= _CCW_B * detsum) | a_ok
-    # C: first-order tail terms
-    r = np.nonzero(~decided)[0]
+    out = np.sign(det).astype(np.int8)
+    # A: the float filter (decides what only failed before scaling)
+    a_ok = np.abs(det) > _CCW_A * (np.abs(left) + np.abs(right))
+    no_tail = (acx_t == 0) & (bcx_t == 0) & (acy_t == 0) & (bcy_t == 0)
+    tie = np.nonzero(no_tail & (det == 0) & ~a_ok)[0]
+    if tie.size:
+        # left == right as floats: the determinant is exactly left_t - right_t
+        out[tie] = np.sign(_product_tail(acx[tie], bcy[tie], left[tie]) - _product_tail(acy[tie], bcx[tie], right[tie]))
+    r = np.nonzero(~(no_tail | a_ok))[0]
     if not r.size:
         return out, r, ()
-    e = est[r]
-    bound = _CCW_C * detsum[r] + _RESULT * np.abs(e)
-    e = e + ((acx[r] * bcy_t[r] + bcy[r] * acx_t[r]) - (acy[r] * bcx_t[r] + bcx[r] * acy_t[r]))
-    ok = np.abs(e) >= bound
-    out[r[ok]] = np.sign(e[ok]).astype(np.int8)
-    d = r[~ok]
-    return out, d, tuple(v[d] for v in (acx, acx_t, bcy, bcy_t, acy, acy_t, bcx, bcx_t))
+    acx, bcx, acy, bcy = acx[r], bcx[r], acy[r], bcy[r]
+    acx_t, bcx_t, acy_t, bcy_t = acx_t[r], bcx_t[r], acy_t[r], bcy_t[r]
+    left, right = left[r], right[r]
+    left_t = _product_tail(acx, bcy, left)
+    right_t = _product_tail(acy, bcx, right)
+    detsum = np.abs(left) + np.abs(right)
+    # B: the head expansion left + left_t - right - right_t (exact products, inexact differences)
+    b = _two_two_diff(left, left_t, right, right_t)
+    est = b[0] + b[1] + b[2] + b[3]
+    sub = np.sign(est).astype(np.int8)
+    decided = np.abs(est) >= _CCW_B * detsum
+    # C: first-order tail terms
+    c = np.nonzero(~decided)[0]
+    if c.size:
+        e = est[c]
+        bound = _CCW_C * detsum[c] + _RESULT * np.abs(e)
+        e = e + ((acx[c] * bcy_t[c] + bcy[c] * acx_t[c]) - (acy[c] * bcx_t[c] + bcx[c] * acy_t[c]))
+        ok = np.abs(e) >= bound
+        sub[c[ok]] = np.sign(e[ok]).astype(np.int8)
+        c = c[~ok]
+    out[r] = sub
+    d = r[c]
+    return out, d, tuple(v[c] for v in (acx, acx_t, bcy, bcy_t, acy, acy_t, bcx, bcx_t))
+
+
+def _product_tail(a, b, p):
+    """The exact error of p = fl(a * b) (Dekker's Two_Product_Tail; exact inside the window)."""
+    ahi, alo = _split(a)
+    bhi, blo = _split(b)
+    return alo * blo - (((p - ahi * bhi) - alo * bhi) - ahi * blo)
 
 
 def _diff_tail(a, b, x):

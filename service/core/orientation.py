@@ -26,7 +26,7 @@ from functools import lru_cache
 import numpy as np
 
 from .errors import InvalidInput
-from .exact import exact_signs
+from .exact import exact_block, finish_pending
 from .signs import triples
 
 __all__ = [
@@ -104,33 +104,85 @@ def orientation_signs(points) -> np.ndarray:
     if p.dtype.kind in "iu":
         return integer_signs(p)
     p = p.astype(np.float64, copy=False)
-    if not np.isfinite(p).all():
+    with np.errstate(over="ignore", invalid="ignore"):
+        total = p.sum()  # finite: every coordinate is (no temporary array); else look closer
+    if not np.isfinite(total) and not np.isfinite(p).all():
         raise InvalidInput("coordinates must be finite numbers (no NaN or infinity)")
     n = p.shape[-2]
+    out = _float_signs(p.reshape(-1, n, 2))
+    return out.reshape(p.shape[:-2] + (out.shape[1],))
+
+
+@lru_cache(maxsize=None)
+def _columns(n: int) -> np.ndarray:
+    """(6, C(n,3)): for each triple (i, j, k), the columns of ax, ay, bx, by, cx, cy in a row of
+    2n coordinates (one configuration, flattened)."""
     i, j, k = _index_arrays(n)
-    flat = p.reshape(-1, n, 2)
-    out = np.empty((flat.shape[0], i.size), dtype=np.int8)
-    step = max(1, _BLOCK // i.size)
-    for lo in range(0, flat.shape[0], step):
-        x, y = flat[lo : lo + step, :, 0], flat[lo : lo + step, :, 1]
-        out[lo : lo + step] = _signs_block(x[:, i], y[:, i], x[:, j], y[:, j], x[:, k], y[:, k])
-    return out.reshape(p.shape[:-2] + (i.size,))
+    return np.stack([2 * i, 2 * i + 1, 2 * j, 2 * j + 1, 2 * k, 2 * k + 1])
 
 
-def _signs_block(ax, ay, bx, by, cx, cy) -> np.ndarray:
-    """Signs of one block of triples (2-D arrays): the float filter, then the exact path."""
+def _float_signs(flat: np.ndarray) -> np.ndarray:
+    """(m, C(n,3)) signs of (m, n, 2) finite floats, block by block: the float filter in place in
+    preallocated buffers, then the exact path on the block's undecided triples (gathered while
+    the block is in cache); stage D, rare, once at the end for all blocks."""
+    m, n = flat.shape[0], flat.shape[1]
+    i, j, k = _index_arrays(n)
+    t = i.size
+    out = np.empty((m, t), dtype=np.int8)
+    out_flat = out.reshape(-1)
+    rows = max(1, _BLOCK // t)
+    size = min(m, rows) * t
+    buf = np.empty((6, size))
+    sure_buf = np.empty(size, dtype=bool)
+    ok_buf = np.empty(size, dtype=bool)
+    rows2 = flat.reshape(m, 2 * n)
+    cols = _columns(n)
+    x, y = flat[..., 0], flat[..., 1]
+    pending: list = []
     with np.errstate(over="ignore", invalid="ignore", under="ignore"):
-        left = (ax - cx) * (by - cy)
-        right = (ay - cy) * (bx - cx)
-        det = left - right
-        detsum = np.abs(left) + np.abs(right)
-        valid = (detsum > _TINY) & np.isfinite(detsum)
-        sure = (np.abs(det) > CCW_ERRBOUND_A * detsum) & valid
-    out = np.sign(det, where=sure, out=np.zeros(det.shape)).astype(np.int8)
-    if not sure.all():
-        undecided = ~sure
-        six = np.stack([ax, ay, bx, by, cx, cy])[:, undecided]
-        out[undecided] = exact_signs(*six, filtered=valid[undecided])
+        for lo in range(0, m, rows):
+            hi = min(lo + rows, m)
+            r = (hi - lo) * t
+            ux, uy, vx, vy, left, right = (b[:r].reshape(hi - lo, t) for b in buf)
+            sure = sure_buf[:r].reshape(hi - lo, t)
+            ok = ok_buf[:r].reshape(hi - lo, t)
+            if n == 3:  # views, no gathers
+                np.subtract(x[lo:hi, 0:1], x[lo:hi, 2:3], out=ux)
+                np.subtract(y[lo:hi, 0:1], y[lo:hi, 2:3], out=uy)
+                np.subtract(x[lo:hi, 1:2], x[lo:hi, 2:3], out=vx)
+                np.subtract(y[lo:hi, 1:2], y[lo:hi, 2:3], out=vy)
+            else:
+                xb, yb = x[lo:hi], y[lo:hi]
+                cx, cy = xb[:, k], yb[:, k]
+                np.subtract(xb[:, i], cx, out=ux)
+                np.subtract(yb[:, i], cy, out=uy)
+                np.subtract(xb[:, j], cx, out=vx)
+                np.subtract(yb[:, j], cy, out=vy)
+            np.multiply(ux, vy, out=left)
+            np.multiply(uy, vx, out=right)
+            det = np.subtract(left, right, out=ux)
+            np.sign(det, out=uy)
+            out[lo:hi] = uy  # NaN (an overflow) casts to garbage here; the exact path rewrites it
+            np.abs(left, out=left)
+            np.abs(right, out=right)
+            detsum = np.add(left, right, out=left)
+            np.greater(detsum, _TINY, out=ok)  # no underflow: the hint exact_block takes
+            np.abs(det, out=vy)
+            np.multiply(detsum, CCW_ERRBOUND_A, out=right)
+            # sure: |det| > bound, without underflow; an overflow (inf or NaN) is never sure
+            np.greater(vy, right, out=sure)
+            np.logical_and(sure, ok, out=sure)
+            if sure.all():
+                continue
+            idx = np.flatnonzero(~sure)
+            if n == 3:
+                six = np.ascontiguousarray(rows2[lo:hi][idx].T)
+            else:
+                conf, tri = np.divmod(idx, t)
+                six = rows2[lo:hi][conf[None, :], cols[:, tri]]
+            where = idx + lo * t
+            out_flat[where] = exact_block(six, ok.reshape(-1)[idx], pending, where)
+        finish_pending(pending, out_flat)
     return out
 
 
