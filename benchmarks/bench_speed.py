@@ -9,14 +9,15 @@ In process:
   B   batch classify of 1000 six-point configurations: classify_many vs classify_array
   G   shortest over a state kind and the state graph vs the unrestricted shortest
   M   mesh of 200k vertices: Service.mesh_distribution vs a naive float numpy version + table
-HTTP (a live uvicorn on a random loopback port, wrk when installed; else these rows are skipped):
+HTTP (a live uvicorn on a random loopback port, wrk when installed; else these rows are skipped;
+      the wrk rows of H1 and H2 run interleaved in rounds, ratios taken within a round):
   H1  POST /v1/classify (6 points) vs GET /livez, and a bare FastAPI POST with pydantic
   H2  POST /v1/classify, a batch of 1000 configurations (batches/s) vs in-process classify_array
   H3  POST /v1/mesh/distribution, 200k vertices, vs the same floats as a flat list[float]
       through pydantic's own JSON parser and np.asarray
   H4  server start to ready and RSS, vs a bare FastAPI app
 
-Usage: python benchmarks/bench_speed.py [--database-url PATH] [--seconds 3] [--skip-http]
+Usage: python benchmarks/bench_speed.py [--database-url PATH] [--seconds 1] [--rounds 5] [--skip-http | --http-only]
 Bounded: about 2 minutes (a store is built first when PATH holds none, about 10 s more).
 """
 
@@ -304,7 +305,21 @@ def wrk(url: str, seconds: float, body: Path | None = None, conns: int = 8) -> f
     return float(line.split()[1])
 
 
-def bench_http(db: str, seconds: float, batch: np.ndarray, verts: np.ndarray, corners: list[int], svc: Service) -> None:
+def _median(xs: list[float]) -> float:
+    return float(np.median(xs))
+
+
+def _spread(xs: list[float], pct: bool = True) -> str:
+    lo, hi = min(xs), max(xs)
+    return f"{lo:.0%}-{hi:.0%}" if pct else f"{lo:.0f}-{hi:.0f}"
+
+
+def bench_http(db: str, seconds: float, batch: np.ndarray, verts: np.ndarray, corners: list[int], svc: Service,
+               rounds: int = 5) -> None:
+    """Section H. The wrk rows are interleaved: each round runs every row once for ``seconds``
+    (livez, classify, batch, bare livez, bare POST) with both servers up, and each ratio is
+    taken inside one round, so machine noise between rounds cancels; the median of the
+    per-round ratios is printed with their spread (min-max)."""
     import httpx
     from pydantic import TypeAdapter
 
@@ -318,17 +333,25 @@ def bench_http(db: str, seconds: float, batch: np.ndarray, verts: np.ndarray, co
     thousand.write_text(json.dumps({"configurations": batch.tolist()}))
     port = _port()
     bare = Server([sys.executable, "-c", BARE_APP, str(port)], port)
+    srv = None
     try:
-        bare_livez = wrk(bare.base + "/livez", seconds)
-        bare_post = wrk(bare.base + "/v1/classify", seconds, six)
-    finally:
-        bare.stop()
-    port = _port()
-    srv = Server([sys.executable, "-m", "service.api.server", "--host", "127.0.0.1", "--port", str(port), "--database-url", db], port)
-    try:
-        livez = wrk(srv.base + "/livez", seconds)
-        one = wrk(srv.base + "/v1/classify", seconds, six)
-        many = wrk(srv.base + "/v1/classify", seconds, thousand, conns=4)
+        port = _port()
+        srv = Server([sys.executable, "-m", "service.api.server", "--host", "127.0.0.1", "--port", str(port), "--database-url", db], port)
+        rows = {
+            "livez": lambda: wrk(srv.base + "/livez", seconds),
+            "one": lambda: wrk(srv.base + "/v1/classify", seconds, six),
+            "many": lambda: wrk(srv.base + "/v1/classify", seconds, thousand, conns=4),
+            "bare_livez": lambda: wrk(bare.base + "/livez", seconds),
+            "bare_post": lambda: wrk(bare.base + "/v1/classify", seconds, six),
+        }
+        for run in rows.values():  # warm-up: caches filled, threads started
+            run()
+        got: dict[str, list[float]] = {k: [] for k in rows}
+        array_rate: list[float] = []
+        for _ in range(rounds):
+            for key, run in rows.items():
+                got[key].append(run())
+            array_rate.append(1 / best(lambda: svc.classify_array(batch)))
         body = json.dumps({"vertices": verts.tolist(), "corners": corners, "kind": "sn"}).encode()
         flat = json.dumps(verts.ravel().tolist()).encode()
         with httpx.Client(base_url=srv.base, timeout=60) as c:
@@ -339,15 +362,23 @@ def bench_http(db: str, seconds: float, batch: np.ndarray, verts: np.ndarray, co
         rss = srv.rss
         ready = srv.ready_s
     finally:
-        srv.stop()
-    ta = best(lambda: svc.classify_array(batch))
-    print(f"\nH.  HTTP on loopback (uvicorn, wrk {seconds:g} s per row, 8 connections; 4 for batches)")
-    print(f"    GET /livez                          {livez:8.0f} req/s")
-    print(f"    POST /v1/classify, 6 points         {one:8.0f} req/s   {one / livez:4.0%} of /livez (goal >= 70%)")
-    print(f"    bare FastAPI: GET /livez {bare_livez:.0f} req/s, POST with pydantic {bare_post:.0f} req/s; "
-          f"classify is {one / bare_post:.0%} of the bare POST")
-    print(f"    POST /v1/classify, 1000 configs     {many:8.1f} batches/s (goal >= 100; "
-          f"in-process classify_array: {1 / ta:.0f}/s)")
+        if srv is not None:
+            srv.stop()
+        bare.stop()
+    one_livez = [o / lz for o, lz in zip(got["one"], got["livez"])]
+    one_bare = [o / b for o, b in zip(got["one"], got["bare_post"])]
+    many_array = [m / a for m, a in zip(got["many"], array_rate)]
+    med = {k: _median(v) for k, v in got.items()}
+    print(f"\nH.  HTTP on loopback (uvicorn, wrk; {rounds} interleaved rounds of {max(1, round(seconds))} s per row, "
+          "8 connections, 4 for batches; median over rounds, spread min-max)")
+    print(f"    GET /livez                          {med['livez']:8.0f} req/s   (rounds: {_spread(got['livez'], False)})")
+    print(f"    POST /v1/classify, 6 points         {med['one']:8.0f} req/s   {_median(one_livez):4.0%} of /livez "
+          f"in the same round (goal >= 70%; rounds {_spread(one_livez)})")
+    print(f"    bare FastAPI: GET /livez {med['bare_livez']:.0f} req/s, POST with pydantic {med['bare_post']:.0f} req/s; "
+          f"classify is {_median(one_bare):.0%} of the bare POST (rounds {_spread(one_bare)})")
+    print(f"    POST /v1/classify, 1000 configs     {med['many']:8.1f} batches/s (goal >= 100; rounds "
+          f"{_spread(got['many'], False)}; in-process classify_array: {_median(array_rate):.0f}/s, "
+          f"HTTP is {_median(many_array):.1%} of it)")
     print(f"    POST /v1/mesh/distribution, {len(verts) // 1000}k v  {mesh * 1e3:8.0f} ms   (goal <= 200 ms; the same floats as a "
           f"flat list[float] through pydantic + np.asarray: {parse * 1e3:.0f} ms)")
     print(f"    server start to ready               {ready:8.2f} s, RSS {rss:.0f} MiB   (bare app: {bare.ready_s:.2f} s, "
@@ -357,7 +388,8 @@ def bench_http(db: str, seconds: float, batch: np.ndarray, verts: np.ndarray, co
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--database-url", default=None, help="an existing store (built here if missing)")
-    ap.add_argument("--seconds", type=float, default=3.0, help="wrk duration per HTTP row")
+    ap.add_argument("--seconds", type=float, default=1.0, help="wrk duration per HTTP row and round")
+    ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds of the wrk rows")
     ap.add_argument("--skip-http", action="store_true")
     ap.add_argument("--http-only", action="store_true")
     args = ap.parse_args(argv)
@@ -373,7 +405,7 @@ def main(argv=None) -> None:
         bench_graph(svc)
         bench_mesh(svc, verts, corners)
     if not args.skip_http:
-        bench_http(db, args.seconds, batch, verts, corners, svc)
+        bench_http(db, args.seconds, batch, verts, corners, svc, args.rounds)
     print(f"\n(whole run {time.perf_counter() - t0:.0f} s)")
 
 

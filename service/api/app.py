@@ -8,14 +8,17 @@ and the store is retried in the background.
 Around the routes, outermost first: :class:`~service.api.middleware.RequestContext` (request id,
 security headers, access log), CORS (optional), :class:`~service.api.middleware.ApiKeyGate`
 (optional), :class:`~service.api.offload.BodyGate` (body limits; heavy requests to a
-:class:`~service.api.offload.WorkPool` off the event loop, with a deadline). Each router carries
-the work-budget dependency :func:`~service.api.budget.check_budget`.
+:class:`~service.api.offload.WorkPool` off the event loop, with a deadline), then
+:class:`~service.api.middleware.FastPath` (the common classify bodies answered from their bytes,
+:func:`~service.api.routers.classify.fast_answer`; the rest goes on to the routes). Each router
+carries the work-budget dependency :func:`~service.api.budget.check_budget`.
 """
 
 from __future__ import annotations
 
 import asyncio
 from contextlib import asynccontextmanager
+from functools import partial
 
 import anyio.to_thread
 from fastapi import Depends, FastAPI
@@ -26,7 +29,7 @@ from ..ops import Service
 from .budget import check_budget
 from .deps import StoreState
 from .docs import install_docs
-from .middleware import ApiKeyGate, RequestContext
+from .middleware import ApiKeyGate, FastPath, RequestContext
 from .offload import BodyGate, WorkPool
 from .openapi import openapi_schema, operation_id
 from .problems import install_handlers
@@ -98,6 +101,7 @@ def create_app(settings: Settings | None = None, service: Service | None = None)
     for module in (classify, strata, transitions, plans, states, mesh, pictures, meta, trajectories):
         app.include_router(module.router, dependencies=[Depends(check_budget)])
     # added innermost first: RequestContext ends up outermost
+    app.add_middleware(FastPath, routes={"/v1/classify": partial(classify.fast_answer, app.state)})
     app.add_middleware(
         BodyGate,
         pool=pool,

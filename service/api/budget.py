@@ -29,7 +29,7 @@ from fastapi import Request
 
 from .problems import ProblemError
 
-__all__ = ["check_budget", "COSTS", "classify_cost", "trajectory_cost"]
+__all__ = ["check_budget", "over_budget", "COSTS", "classify_cost", "trajectory_cost"]
 
 
 def _points_count(value: Any) -> int:
@@ -67,10 +67,31 @@ _WHAT = {
 }
 
 
+def over_budget(path: str, body: Any, stored: set[int], settings) -> ProblemError | None:
+    """The 413 problem when the raw JSON ``body`` of a budgeted route costs more than
+    ``settings`` allow, else None (also for a route without a budget or a body that is no object)."""
+    cost_of = COSTS.get(path)
+    if cost_of is None or not isinstance(body, dict):
+        return None
+    for key, cost in cost_of(body, stored).items():
+        field, words = _WHAT[key]
+        limit = getattr(settings, field)
+        if cost > limit:
+            return ProblemError(
+                "payload-too-large",
+                f"this request needs {cost:,} {words}; the limit is {limit:,} (CLOTHSTRATA_{field.upper()}): "
+                "split it into smaller requests",
+                limit=limit,
+                cost=cost,
+                budget=key,
+            )
+    return None
+
+
 async def check_budget(request: Request) -> None:
     """413 when the parsed body of a budgeted route costs more than the settings allow."""
-    cost_of = COSTS.get(request.scope.get("path", ""))
-    if cost_of is None or request.method != "POST":
+    path = request.scope.get("path", "")
+    if path not in COSTS or request.method != "POST":
         return
     ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
     if not (ctype == "application/json" or ctype.endswith("+json")):
@@ -79,20 +100,8 @@ async def check_budget(request: Request) -> None:
         body = await request.json()  # parsed already by FastAPI for the route: cached, no second parse
     except ValueError:
         return  # not JSON: the route's own validation answers
-    if not isinstance(body, dict):
-        return
     service = request.app.state.store.service
     stored = set(service.n_values) if service is not None else set()
-    settings = request.app.state.settings
-    for key, cost in cost_of(body, stored).items():
-        field, words = _WHAT[key]
-        limit = getattr(settings, field)
-        if cost > limit:
-            raise ProblemError(
-                "payload-too-large",
-                f"this request needs {cost:,} {words}; the limit is {limit:,} (CLOTHSTRATA_{field.upper()}): "
-                "split it into smaller requests",
-                limit=limit,
-                cost=cost,
-                budget=key,
-            )
+    problem = over_budget(path, body, stored, request.app.state.settings)
+    if problem is not None:
+        raise problem

@@ -1,4 +1,4 @@
-"""ASGI middleware of the app, outermost first: request context, then the optional API key.
+"""ASGI middleware of the app: request context, the optional API key, and the fast path.
 
 - :class:`RequestContext`: a request id (the client's ``X-Request-ID`` when it is a sane token,
   else a new one) in the scope, in :data:`~service.api.logs.REQUEST_ID` for every log record, and
@@ -8,8 +8,13 @@
 - :class:`ApiKeyGate`: with ``CLOTHSTRATA_API_KEYS`` set, every route but the probes and the
   documentation needs ``X-API-Key: <key>`` or ``Authorization: Bearer <key>`` (else 401).
 
-CORS (``CLOTHSTRATA_CORS_ORIGINS``) is Starlette's ``CORSMiddleware``, placed between the two so
-that a preflight never needs the key and every answer to an allowed origin carries CORS headers.
+- :class:`FastPath`: innermost (inside the body limits, so also inside the work pool for heavy
+  bodies): the common case of a route is answered from the raw body before FastAPI's routing,
+  dependencies, body parsing and thread-pool hop; whatever the fast answer declines (errors
+  included) goes on to the route with the same body.
+
+CORS (``CLOTHSTRATA_CORS_ORIGINS``) is Starlette's ``CORSMiddleware``, placed between the first two
+so that a preflight never needs the key and every answer to an allowed origin carries CORS headers.
 """
 
 from __future__ import annotations
@@ -19,11 +24,12 @@ import logging
 import os
 import re
 import time
+from typing import Callable
 
 from .logs import ACCESS, REQUEST_ID
-from .offload import send_problem
+from .offload import replay, send_problem
 
-__all__ = ["RequestContext", "ApiKeyGate", "SECURITY_HEADERS", "OPEN_PATHS"]
+__all__ = ["RequestContext", "ApiKeyGate", "FastPath", "SECURITY_HEADERS", "OPEN_PATHS"]
 
 log = logging.getLogger("clothstrata.api")
 access = logging.getLogger(ACCESS)
@@ -143,3 +149,42 @@ class ApiKeyGate:
                 headers=[(b"www-authenticate", b'Bearer realm="clothstrata"')],
             )
         await self.app(scope, receive, send)
+
+
+class FastPath:
+    """``routes``: path -> a function of the raw JSON body of a POST giving the JSON answer
+    (200) or None. None, another method or a body not sent as ``application/json`` go on to the
+    app, which then sees the same body. The function runs where the request runs: on the event
+    loop for small bodies, in a worker of the work pool for the others (see :class:`BodyGate
+    <service.api.offload.BodyGate>`), so it must decline, not do, heavy work on small bodies."""
+
+    def __init__(self, app, routes: dict[str, Callable[[bytes], bytes | None]]):
+        self.app = app
+        self.routes = routes
+
+    async def __call__(self, scope, receive, send):
+        answer = self.routes.get(scope.get("path", "")) if scope["type"] == "http" and scope["method"] == "POST" else None
+        if answer is None or not _json(scope["headers"]):
+            return await self.app(scope, receive, send)
+        chunks = []
+        while True:
+            message = await receive()
+            if message["type"] != "http.request":  # the client left
+                return
+            chunks.append(message.get("body", b""))
+            if not message.get("more_body", False):
+                break
+        body = chunks[0] if len(chunks) == 1 else b"".join(chunks)
+        out = answer(body)
+        if out is None:
+            return await self.app(scope, replay(body, receive), send)
+        headers = [(b"content-length", str(len(out)).encode()), (b"content-type", b"application/json")]
+        await send({"type": "http.response.start", "status": 200, "headers": headers})
+        await send({"type": "http.response.body", "body": out})
+
+
+def _json(headers) -> bool:
+    for name, value in headers:
+        if name == b"content-type":
+            return value.split(b";", 1)[0].strip().lower() == b"application/json"
+    return False

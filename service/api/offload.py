@@ -35,7 +35,7 @@ from typing import Any
 from ..ops.deadline import WorkCancelled, WorkToken, _current as _token_var
 from .problems import PROBLEM_JSON, deadline_response, problem_body
 
-__all__ = ["BodyGate", "WorkPool"]
+__all__ = ["BodyGate", "WorkPool", "replay"]
 
 log = logging.getLogger("clothstrata.api")
 
@@ -238,7 +238,7 @@ class BodyGate:
         if body is None:
             return
         if inline:
-            return await self.app(scope, _replay(body, receive), send)
+            return await self.app(scope, replay(body, receive), send)
         await self.pool.run(self.app, scope, body, receive, send)
 
     async def _read(self, scope, receive, send, path: str) -> bytes | None:
@@ -289,7 +289,8 @@ class BodyGate:
         )
 
 
-def _replay(body: bytes, receive):
+def replay(body: bytes, receive):
+    """An ASGI ``receive`` that gives ``body`` (already read) as one message, then defers to ``receive``."""
     given = False
 
     async def replay() -> dict[str, Any]:

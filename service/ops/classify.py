@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -63,6 +64,12 @@ def _shape_groups(configurations: Sequence):
             continue
         if arr.ndim == 3:
             yield np.asarray(rows), arr
+
+
+@lru_cache(maxsize=None)
+def _pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The index pairs i < j of n points (``np.triu_indices(n, 1)``, built once per n)."""
+    return np.triu_indices(n, 1)
 
 
 def _occluded(points) -> list[int]:
@@ -406,6 +413,17 @@ class ClassifyOps(ServiceBase):
                     raise
         return out
 
+    def stratum_keys(self, configurations: np.ndarray, tolerance: float = 0.0, normal=None, *, up=None, row_format=None) -> list:
+        """Per configuration of a (B, n, d) float array, ``(n, index)`` when it lies in stored
+        stratum ``index`` (its :meth:`classify` answer is :meth:`stratum_answer`), else None:
+        :meth:`classify` must decide it (a wall or near one, a plane warning, coincident
+        points, no stored stratum, any error). Vectorised, never raises for such cases."""
+        ok = isinstance(tolerance, (int, float)) and np.isfinite(tolerance) and tolerance >= 0
+        arr = np.asarray(configurations)
+        if not ok or arr.ndim != 3 or arr.dtype.kind != "f":
+            return [None] * (len(arr) if arr.ndim else 0)
+        return self._keys_of(arr, tolerance, normal, up, row_format)
+
     def _keys_of(self, arr: np.ndarray, tolerance: float, normal, up=None, row_format=None) -> list:
         """(n, index) per configuration of a (B, n, d) float array, None where :meth:`classify`
         must decide (an error, a warning, a wall or near one, no stored stratum)."""
@@ -433,7 +451,7 @@ class ClassifyOps(ServiceBase):
             coords = np.where(fine[:, None, None], arr, 0.0) @ plane_basis(frame).T
             spread = coords.max(axis=1) - coords.min(axis=1)
             fine &= ~(spread[:, 2] > np.minimum(spread[:, 0], spread[:, 1]))
-        a, c = np.triu_indices(n, 1)
+        a, c = _pairs(n)
         fine &= ~(q[:, a, :] == q[:, c, :]).all(axis=2).any(axis=1)  # coincident points
         s = orientation_signs(q)
         fine &= (s != 0).all(axis=1)

@@ -256,14 +256,18 @@ def test_without_cors_a_preflight_is_not_answered_with_cors(client):
     assert "access-control-allow-origin" not in r.headers
 
 
-def test_a_bug_is_a_500_naming_the_request_id(svc, caplog):
-    class Broken(Service):
-        def classify(self, *a, **k):
-            raise RuntimeError("/secret/path leaked?")
+@pytest.mark.parametrize(
+    "broken, points",
+    [("classify", [*SQUARE[:3], None]), ("stratum_keys", SQUARE)],  # the route; the fast path
+)
+def test_a_bug_is_a_500_naming_the_request_id(svc, caplog, broken, points):
+    def bug(self, *a, **k):
+        raise RuntimeError("/secret/path leaked?")
 
+    Broken = type("Broken", (Service,), {broken: bug})
     app = _app(Broken({n: a.strat for n, a in svc.atlases.items() if n <= 5}))
     with TestClient(app, raise_server_exceptions=False) as c:
-        r = c.post("/v1/classify", json={"points": SQUARE})
+        r = c.post("/v1/classify", json={"points": points})
     assert r.status_code == 500 and r.json()["detail"] == "RuntimeError: the server logged it"
     assert "/secret" not in r.text and r.json()["request_id"] == r.headers["x-request-id"]
     assert any("/secret/path leaked?" in rec.getMessage() for rec in caplog.records)

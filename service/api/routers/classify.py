@@ -1,18 +1,40 @@
-"""POST /v1/classify: configurations of points -> exact sign vector, stratum and states."""
+"""POST /v1/classify: configurations of points -> exact sign vector, stratum and states.
+
+Two ways in, one answer:
+
+- :func:`fast_answer` answers the common case straight from the body's bytes, before FastAPI's
+  routing, dependencies and body parsing (:class:`~service.api.middleware.FastPath` calls it):
+  a body that is a plain JSON object of ``points`` (or ``configurations``) whose every
+  coordinate is a finite number, parsed by pydantic's core into one (B, n, d) float array, and
+  classified vectorised (:meth:`~service.ops.ClassifyOps.stratum_keys`). Configurations lying
+  in a stored stratum are answered from JSON serialised once per stratum.
+- Everything else, every error included, takes the documented route :func:`classify` with the
+  same body, so validation messages, 413/415/422 problems and the OpenAPI schema are those of
+  the route.
+"""
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 from weakref import WeakKeyDictionary
 
+import numpy as np
 from fastapi import APIRouter, Body
 from fastapi.responses import Response
+from pydantic import ValidationError
+from pydantic_core import from_json
 
+from ...core.errors import ClothstrataError
+from ..budget import over_budget
 from ..deps import ServiceDep
 from ..examples import CLASSIFY
 from ..problems import responses
 from ..schemas import ClassifyBatch, ClassifyRequest, ClassifyResult
+from ..schemas.common import ROW_LENGTHS
+from ..validation import duplicate_key
 from . import _adapter, reply
+
+__all__ = ["router", "fast_answer"]
 
 router = APIRouter(prefix="/v1", tags=["classify"])
 
@@ -60,18 +82,98 @@ def classify(svc: ServiceDep, body: Annotated[ClassifyRequest, Body(openapi_exam
 _ANSWER_JSON: WeakKeyDictionary = WeakKeyDictionary()
 
 
-def _batch_reply(svc, keys: list) -> Response:
+def _stratum_json(svc, cache: dict, key: tuple) -> bytes:
+    part = cache.get(key)
+    if part is None:
+        adapter = _adapter(ClassifyResult)
+        part = cache[key] = adapter.dump_json(adapter.validate_python(svc.stratum_answer(*key)), by_alias=True)
+    return part
+
+
+def _batch_json(svc, keys: list) -> bytes:
     """The ClassifyBatch answer of :meth:`Service.classify_keys`, byte for byte what
     ``reply(ClassifyBatch, {"results": svc.classify_many(...)})`` gives, from cached parts."""
     adapter = _adapter(ClassifyResult)
     cache = _ANSWER_JSON.setdefault(svc, {})
-    parts = []
-    for key in keys:
-        if isinstance(key, tuple):
-            part = cache.get(key)
-            if part is None:
-                part = cache[key] = adapter.dump_json(adapter.validate_python(svc.stratum_answer(*key)), by_alias=True)
+    parts = [
+        _stratum_json(svc, cache, key) if isinstance(key, tuple) else adapter.dump_json(adapter.validate_python(key), by_alias=True)
+        for key in keys
+    ]
+    return b'{"results":[' + b",".join(parts) + b"]}"
+
+
+def _batch_reply(svc, keys: list) -> Response:
+    return Response(_batch_json(svc, keys), media_type="application/json")
+
+
+#: beyond this an integer coordinate is refused by the route (and a float is left to it too)
+_EXACT = 2**53  # an int: an int64 array compares with it exactly (2**53 + 1 is not rounded down)
+_FIELDS = ("points", "configurations")
+
+
+def fast_answer(state: Any, body: bytes) -> bytes | None:
+    """The JSON answer of ``POST /v1/classify`` for ``body``, or None: then the route answers.
+
+    ``state`` is the app's state (the loaded store, the settings). Answered here: exactly one
+    of ``points`` (without ``noise``) and ``configurations``, each configuration n >= 3 rows of
+    one length of finite numbers (|x| <= 2**53), the other fields as the route accepts them
+    (checked by :class:`ClassifyRequest` itself), no duplicated key, within the work budget.
+    The coordinates go from pydantic's JSON parser into numpy as they are: JSON numbers give a
+    float or integer array, anything else (a string, null, an object, ragged rows) another
+    dtype or an error, and a body holding ``true`` or ``false`` anywhere is declined first
+    (numpy would read a boolean as a number; no field of this body is a boolean).
+    A single configuration, and a body of at most ``inline_body_bytes`` (served on the event
+    loop), are answered only when every configuration lies in a stored stratum; a larger batch
+    (run off the event loop) is classified whole, :meth:`~service.ops.ClassifyOps.classify_keys`.
+    Anything else, errors included, is None, so the route reports it as it always has.
+    """
+    svc = state.store.service
+    if svc is None:
+        return None
+    try:
+        raw = from_json(body)
+    except ValueError:
+        return None
+    if not isinstance(raw, dict) or "noise" in raw or ("points" in raw) == ("configurations" in raw):
+        return None
+    if b"true" in body or b"false" in body:
+        return None
+    single = "points" in raw
+    settings = state.settings
+    if duplicate_key(body) is not None or over_budget("/v1/classify", raw, set(svc.n_values), settings) is not None:
+        return None
+    rows = [raw["points"]] if single else raw["configurations"]
+    try:
+        # every field but the points, by the route's own model (an empty batch stands in for them)
+        frame = ClassifyRequest.model_validate({k: v for k, v in raw.items() if k not in _FIELDS} | {"configurations": []})
+        arr = np.asarray(rows)
+    except (ValidationError, ValueError, TypeError):  # ragged lists make numpy raise ValueError
+        return None
+    if arr.dtype.kind not in "if" or arr.ndim != 3 or arr.shape[0] == 0 or arr.shape[1] < 3:
+        return None
+    if arr.shape[2] not in _dims(frame.row_format) or arr.shape[0] > svc.limits.max_configurations:
+        return None
+    if arr.dtype.kind == "f" and not np.isfinite(arr).all():
+        return None
+    if arr.min() < -_EXACT or arr.max() > _EXACT:  # not np.abs: it wraps int64's minimum
+        return None
+    arr = arr.astype(np.float64, copy=False)
+    args = (arr, frame.tolerance, frame.normal)
+    kwargs = {"up": frame.up, "row_format": frame.row_format}
+    try:
+        if single or len(body) <= settings.inline_body_bytes:
+            keys = svc.stratum_keys(*args, **kwargs)
+            if None in keys:
+                return None
         else:
-            part = adapter.dump_json(adapter.validate_python(key), by_alias=True)
-        parts.append(part)
-    return Response(b'{"results":[' + b",".join(parts) + b"]}", media_type="application/json")
+            keys = svc.classify_keys(*args, **kwargs)
+    except ClothstrataError:
+        return None
+    if single:
+        return _stratum_json(svc, _ANSWER_JSON.setdefault(svc, {}), keys[0])
+    return _batch_json(svc, keys)
+
+
+def _dims(row_format: str | None) -> tuple[int, ...]:
+    """Row lengths the route accepts: 2 or 3, or the one ``row_format`` names (xyzw: 4)."""
+    return (2, 3) if row_format is None else (ROW_LENGTHS[row_format],)

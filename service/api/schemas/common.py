@@ -34,6 +34,7 @@ __all__ = [
     "InPlane",
     "same_dim",
     "check_rows",
+    "ROW_LENGTHS",
     "exactly_one_of",
     "finite_number",
     "POINT_SHAPE",
@@ -179,7 +180,7 @@ class InPlane(Strict):
         return self
 
 
-_ROW_LENGTHS = {"xy": 2, "xyz": 3, "xyzw": 4}
+ROW_LENGTHS = {"xy": 2, "xyz": 3, "xyzw": 4}
 
 
 def check_rows(points, row_format: str | None, where: str, allow_null: bool = False) -> None:
@@ -197,8 +198,8 @@ def check_rows(points, row_format: str | None, where: str, allow_null: bool = Fa
         return
     (dim,) = dims
     if row_format is not None:
-        if dim != _ROW_LENGTHS[row_format]:
-            raise ValueError(f"{where}: row_format {row_format} means rows of {_ROW_LENGTHS[row_format]} numbers; got rows of {dim}")
+        if dim != ROW_LENGTHS[row_format]:
+            raise ValueError(f"{where}: row_format {row_format} means rows of {ROW_LENGTHS[row_format]} numbers; got rows of {dim}")
     elif dim == 4:
         raise ValueError(
             f'{where}: rows of 4 numbers: pass "row_format": "xyzw" for x, y, z, w rows (SoftGym / PyFleX '
