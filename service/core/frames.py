@@ -55,6 +55,7 @@ __all__ = [
     "to_plane",
     "plane_basis",
     "plane_warnings",
+    "column_span",
 ]
 
 #: up axis -> ((column, sign) of u, (column, sign) of v); u x v = up, right-handed
@@ -165,6 +166,18 @@ def _fmt(x: float) -> str:
     return f"{x:.3g}"
 
 
+def column_span(p: np.ndarray) -> np.ndarray:
+    """max - min of each column of an (N, d) array, one column at a time (``p.max(axis=0)``
+    over rows of 2 or 3 is about ten times slower); zeros when there are no rows.
+
+    >>> column_span(np.array([[0.0, 5.0], [2.0, -1.0], [1.0, 0.0]])).tolist()
+    [2.0, 6.0]
+    """
+    if p.shape[0] == 0:
+        return np.zeros(p.shape[1])
+    return np.array([float(c.max() - c.min()) for c in p.T])
+
+
 def plane_warnings(rows, up=None, normal=None, row_format=None) -> list[str]:
     """Warnings (strings) when 3D points do not look like a cloth lying in the chosen plane.
 
@@ -176,13 +189,17 @@ def plane_warnings(rows, up=None, normal=None, row_format=None) -> list[str]:
         return []
     p = p.reshape(-1, 3)
     frame = check_up(up, normal)
-    basis = plane_basis(frame)
-    coords = p @ basis.T  # u, v, w
-    spread = coords.max(axis=0) - coords.min(axis=0)
+    if isinstance(frame, str):  # u, v, w are signed columns: their spreads are the columns'
+        axis_spread = column_span(p)
+        (cu, _), (cv, _) = AXES[frame]
+        spread = axis_spread[[cu, cv, _AXIS_VECTOR[frame][0]]]
+    else:  # elementwise, not p @ basis.T: a BLAS call on a busy machine can stall on its threads
+        spread = np.array([float(c.max() - c.min()) for c in (p[:, 0] * b[0] + p[:, 1] * b[1] + p[:, 2] * b[2] for b in plane_basis(frame))])
     if not spread[2] > min(spread[0], spread[1]):
         return []
     name = frame if isinstance(frame, str) else "normal " + str([round(float(x), 3) for x in frame])
-    axis_spread = p.max(axis=0) - p.min(axis=0)
+    if not isinstance(frame, str):
+        axis_spread = column_span(p)
     if isinstance(frame, str):
         inplane = 0 if spread[0] < spread[1] else 1
         col = AXES[frame][inplane][0]

@@ -43,7 +43,7 @@ from functools import lru_cache
 import numpy as np
 
 from .errors import InvalidInput
-from .frames import to_plane
+from .frames import column_span, to_plane
 from .model import Stratification
 from .orientation import CCW_ERRBOUND_A, near_walls, orientation_signs
 
@@ -72,6 +72,7 @@ DEFAULT_TOLERANCE = 1e-5
 #: the corner pairs (i, j) of the 6 triples (i, j, 5) in the paper's order (0-based)
 CORNER_PAIRS = ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))
 _TINY = 2.0**-400
+_VERTEX_BLOCK = 8192  # vertices per block of the kernel
 
 
 def project(vertices, normal=None, up=None, row_format=None) -> np.ndarray:
@@ -89,7 +90,7 @@ def absolute_tolerance(points: np.ndarray, tolerance: float) -> float:
         raise InvalidInput(f"tolerance must be a finite number >= 0; got {tolerance!r}")
     if tolerance == 0 or points.shape[0] == 0:
         return 0.0
-    span = points.max(axis=0) - points.min(axis=0)
+    span = column_span(points)
     return float(tolerance * np.hypot(span[0], span[1]))
 
 
@@ -190,9 +191,15 @@ def vertex_signs(points: np.ndarray, corners, atol: float = 0.0) -> VertexSigns:
     q = p[others]
     a = cp[[i for i, _ in CORNER_PAIRS]]  # (6, 2)
     b = cp[[j for _, j in CORNER_PAIRS]]
-    span = p.max(axis=0) - p.min(axis=0) if p.size else np.zeros(2)
+    span = column_span(p) if p.size else np.zeros(2)
     bound = float(np.hypot(span[0], span[1])) * (1 + 1e-9)
-    s, near = orient(a[:, :1], a[:, 1:], b[:, :1], b[:, 1:], q[None, :, 0], q[None, :, 1], atol, bound)  # (6, N')
+    s = np.empty((6, q.shape[0]), dtype=np.int8)
+    near = np.empty((6, q.shape[0]), dtype=bool)
+    qx, qy = np.ascontiguousarray(q[:, 0]), np.ascontiguousarray(q[:, 1])
+    ax, ay, bx, by = a[:, :1], a[:, 1:], b[:, :1], b[:, 1:]
+    for lo in range(0, q.shape[0], _VERTEX_BLOCK):  # (6, block) temporaries stay in cache
+        hi = lo + _VERTEX_BLOCK
+        s[:, lo:hi], near[:, lo:hi] = orient(ax, ay, bx, by, qx[None, lo:hi], qy[None, lo:hi], atol, bound)
     near_v = near.any(axis=0) | corner_near
     return VertexSigns(c, corner_signs, corner_near, others.astype(np.int64), np.ascontiguousarray(s.T), near_v, atol, bound)
 

@@ -25,9 +25,10 @@ from ..examples import MESH, MESH_DISTANCE
 from ..problems import responses
 from ..schemas import MeshDistance, MeshDistanceRequest, MeshDistribution, MeshRequest
 from ..schemas.mesh import MeshParams
+from ..vertices import split_vertices
 from . import reply
 
-__all__ = ["router", "parse_json", "vertex_array", "binary_vertices", "query_params"]
+__all__ = ["router", "parse_json", "parse_mesh_json", "vertex_array", "binary_vertices", "query_params"]
 
 router = APIRouter(prefix="/v1/mesh", tags=["mesh"])
 
@@ -49,9 +50,10 @@ def parse_json(model: type[BaseModel], body: bytes) -> Any:
         raise error from None
 
 
-def vertex_array(vertices: list, dim: int | None, loc: tuple = ("vertices",)) -> np.ndarray:
-    """(N, d) float64 from the nested or flat list of a body."""
-    if vertices and not isinstance(vertices[0], list):  # flat
+def vertex_array(vertices: list | np.ndarray, dim: int | None, loc: tuple = ("vertices",)) -> np.ndarray:
+    """(N, d) float64 from the nested or flat list of a body (or its array: (N, d) or flat (K,))."""
+    flat = vertices.ndim == 1 if isinstance(vertices, np.ndarray) else bool(vertices) and not isinstance(vertices[0], list)
+    if flat:
         if dim is None:
             raise _invalid(loc, "a flat vertices list needs `dim` (2 or 3): the length of each row")
         if len(vertices) % dim:
@@ -64,6 +66,23 @@ def vertex_array(vertices: list, dim: int | None, loc: tuple = ("vertices",)) ->
     if dim is not None and v.ndim == 2 and v.shape[1] != dim:
         raise _invalid(loc, f"rows have {v.shape[1]} coordinates but dim={dim}")
     return v.reshape(0, 3) if v.size == 0 else v
+
+
+def parse_mesh_json(body: bytes, model: type[BaseModel] = MeshRequest) -> tuple[Any, np.ndarray]:
+    """``model`` (a body with ``vertices`` and ``dim``) from JSON bytes, and its vertices (N, d):
+    read straight into numpy (:func:`service.api.vertices.split_vertices`) when the body allows,
+    else the whole body parsed the ordinary way, with the ordinary errors."""
+    fast = split_vertices(body)
+    if fast is not None:
+        rest, values = fast
+        try:
+            req = model.model_validate_json(rest)
+        except ValidationError:
+            pass  # parse it whole below, so that the errors are those of the body as sent
+        else:
+            return req, vertex_array(values, req.dim)
+    req = parse_json(model, body)
+    return req, vertex_array(req.vertices, req.dim)
 
 
 def binary_vertices(body: bytes, media_type: str, headers) -> np.ndarray:
@@ -192,8 +211,7 @@ def _distribution(svc, body: bytes, media_type: str, headers, request: Request):
             raise _invalid(("corners",), "field required: corners=c1,c2,c3,c4 (0-based)", "missing", where="query")
         corners = parse_corners(params.pop("corners"))
     else:
-        req = parse_json(MeshRequest, body)
-        vertices = vertex_array(req.vertices, req.dim)
+        req, vertices = parse_mesh_json(body)
         corners = req.corners
         params = req.model_dump(include=set(MeshParams.model_fields))
         params["faces"] = None if req.faces is None else np.asarray(req.faces, dtype=np.int64).reshape(-1, 3)
