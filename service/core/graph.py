@@ -29,13 +29,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 from itertools import combinations
+from math import comb
 
 import networkx as nx
 import numpy as np
 
 from .errors import InvalidInput, NoPath, NotAStratum
 from .model import Stratification
-from .signs import decode, decode_many, n_triples, to_string, triple_index, triples
+from .signs import decode, n_triples, to_string, triple_index, triples
 from .search import Path, Search
 from .states import state_graph
 
@@ -73,14 +74,17 @@ def internal_mask(codes: np.ndarray, n: int) -> np.ndarray:
     [False, True, False]
     """
     codes = np.asarray(codes, dtype=np.int64)
+    out = np.zeros(codes.shape, dtype=bool)
     if n < 4:
-        return np.zeros(codes.shape, dtype=bool)
-    minus = (decode_many(codes, n) < 0).astype(np.int8)
+        return out
     pos = triple_index(n)
-    quads = np.array(
-        [[pos[t] for t in combinations(q, 3)] for q in combinations(range(n), 4)], dtype=np.intp
-    )
-    return (minus[:, quads].sum(axis=2) % 2 == 1).any(axis=1)
+    last = comb(n, 3) - 1  # triple position p is bit (last - p) of a code; a set bit is a '-'
+    for q in combinations(range(n), 4):  # the parity of each quad's 4 bits, on the codes directly
+        odd = np.zeros(codes.shape, dtype=np.int64)
+        for t in combinations(q, 3):
+            odd ^= codes >> (last - pos[t])
+        out |= (odd & 1).astype(bool)
+    return out
 
 
 #: up to this many strata the adjacency is also kept as Python lists (fastest searches)

@@ -177,14 +177,16 @@ def state_graph(labels: np.ndarray, edge_a: np.ndarray, edge_b: np.ndarray):
     """(nodes, sizes, edges) of the quotient graph: sorted labels, members per label, and
     (label_a, label_b, count) with label_a <= label_b, self-loops included."""
     labels = np.asarray(labels, dtype=np.int64)
-    nodes, sizes = np.unique(labels, return_counts=True)
-    la, lb = labels[edge_a], labels[edge_b]
-    pair = np.stack([np.minimum(la, lb), np.maximum(la, lb)], axis=1)
-    if pair.size:
-        uniq, counts = np.unique(pair, axis=0, return_counts=True)
-        edges = [(int(a), int(b), int(c)) for (a, b), c in zip(uniq, counts)]
-    else:
-        edges = []
+    nodes, of, sizes = np.unique(labels, return_inverse=True, return_counts=True)
+    of = of.reshape(-1)
+    ia, ib = of[np.asarray(edge_a, dtype=np.int64)], of[np.asarray(edge_b, dtype=np.int64)]
+    # one int64 key per pair of state indices (sorted as the pairs of labels would be): a 1-D
+    # unique, several times faster than np.unique(axis=0) over millions of rows at n = 7
+    key = np.minimum(ia, ib) * nodes.size + np.maximum(ia, ib)
+    uniq, counts = np.unique(key, return_counts=True)
+    size = max(nodes.size, 1)
+    a, b = nodes[uniq // size], nodes[uniq % size]
+    edges = list(zip(a.tolist(), b.tolist(), counts.tolist()))
     return nodes, sizes, edges
 
 

@@ -26,6 +26,9 @@ __all__ = ["PictureOps", "FORMATS", "MEDIA_TYPES"]
 FORMATS = ("svg", "png")
 MEDIA_TYPES = {"svg": "image/svg+xml", "png": "image/png"}
 _PALETTE = "tab20"
+#: the most states a state-graph picture draws (one marker each): every kind of n <= 6 and the
+#: smaller ones of n = 7 (sigma: 5696); cyclic at n = 7 (171228) would take minutes
+MAX_PICTURE_STATES = 6_000
 
 
 def _figure(width: float, height: float):
@@ -107,9 +110,13 @@ class PictureOps(MeshOps):
         from matplotlib.patches import Circle
 
         atlas = self._kind(n, kind)
+        k = int(atlas.state_labels(kind).size)
+        if k > MAX_PICTURE_STATES:
+            raise InvalidInput(
+                f"the {kind} state graph of n={n} has {k} states; a picture draws at most {MAX_PICTURE_STATES} "
+                "(GET /v1/states/graph gives its data, in pages)")
         g = atlas.state_graph(kind)
         labels = sorted(g.nodes())
-        k = len(labels)
         index = {lab: i for i, lab in enumerate(labels)}
         angle = np.pi / 2 - 2 * np.pi * np.arange(k) / max(k, 1)
         xy = np.stack([np.cos(angle), np.sin(angle)], axis=1)

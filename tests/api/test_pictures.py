@@ -102,3 +102,16 @@ def test_distance_heatmap(client):
     assert sum(1 for g in groups if g.startswith("cell-")) == 9
     bad = client.post("/v1/pictures/distances", json={"meshes": meshes, "names": ["a"]})
     assert bad.status_code == 422 and bad.json()["detail"] == "names has 1 entries for 3 meshes"
+
+
+def test_a_state_graph_too_large_to_draw_is_refused(client, monkeypatch):
+    """n = 7 cyclic has 171228 states; the cap is exercised here on n = 6 cyclic (2000)."""
+    from service.ops import pictures
+
+    monkeypatch.setattr(pictures, "MAX_PICTURE_STATES", 1999)
+    r = client.get("/v1/pictures/state-graph", params={"n": 6, "kind": "cyclic"})
+    assert r.status_code == 422 and r.json()["detail"] == (
+        "the cyclic state graph of n=6 has 2000 states; a picture draws at most 1999 "
+        "(GET /v1/states/graph gives its data, in pages)")
+    monkeypatch.setattr(pictures, "MAX_PICTURE_STATES", 2000)
+    assert client.get("/v1/pictures/state-graph", params={"n": 6, "kind": "cyclic"}).status_code == 200

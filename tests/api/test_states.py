@@ -14,6 +14,8 @@ def test_sn_states_of_five_points(client):
         "kind": "sn",
         "description": "S_n-states: strata equal after relabelling the points (section 4)",
         "count": 3,
+        "offset": 0,
+        "next_offset": None,
         "states": [
             {"label": "++++++++++", "size": 24, "internal": False, "self_loop": False, "degree": 1},
             {"label": "+++++++++-", "size": 120, "internal": True, "self_loop": True, "degree": 2},
@@ -45,6 +47,10 @@ def test_graph_node_link(client):
         "directed": False,
         "multigraph": False,
         "graph": {"n": 4, "kind": "sn"},
+        "total_nodes": 2,
+        "total_links": 1,
+        "offset": 0,
+        "next_offset": None,
         "nodes": [
             {"size": 6, "self_loop": False, "id": "++++"},
             {"size": 8, "self_loop": False, "id": "+++-"},
@@ -90,3 +96,30 @@ def test_state_graph_answers_are_served_from_one_serialisation(client, svc):
     assert first.json() == svc.state_graph(6, "cyclic")
     assert client.get("/v1/states?n=6&kind=sigma").json() == svc.states(6, "sigma")
     assert client.get("/v1/states/graph?n=6&kind=nope").status_code == 422
+
+
+def test_pages_of_states_and_of_the_graph_cover_it_once(client):
+    """n = 7's largest kinds come in pages; on n = 6 cyclic (2000 states) in pages of 300."""
+    whole = client.get("/v1/states/graph", params={"n": 6, "kind": "cyclic"}).json()
+    listed = client.get("/v1/states", params={"n": 6, "kind": "cyclic"}).json()
+    assert whole["total_nodes"] == len(whole["nodes"]) == listed["count"] == len(listed["states"]) == 2000
+    assert whole["next_offset"] is None and whole["total_links"] == len(whole["links"])
+    nodes, links, states, offset, offsets = [], [], [], 0, []
+    while offset is not None:
+        offsets.append(offset)
+        page = client.get("/v1/states/graph", params={"n": 6, "kind": "cyclic", "offset": offset, "limit": 300}).json()
+        part = client.get("/v1/states", params={"n": 6, "kind": "cyclic", "offset": offset, "limit": 300}).json()
+        assert page["offset"] == part["offset"] == offset and page["next_offset"] == part["next_offset"]
+        assert page["total_nodes"] == part["count"] == 2000 and page["total_links"] == whole["total_links"]
+        ids = {x["id"] for x in page["nodes"]}
+        assert all(link["source"] in ids for link in page["links"])
+        nodes += page["nodes"]
+        links += page["links"]
+        states += part["states"]
+        offset = page["next_offset"]
+    assert offsets == list(range(0, 2000, 300))
+    assert nodes == whole["nodes"] and links == whole["links"] and states == listed["states"]
+    past = client.get("/v1/states/graph", params={"n": 6, "kind": "cyclic", "offset": 5000}).json()
+    assert (past["nodes"], past["links"], past["offset"], past["next_offset"]) == ([], [], 2000, None)
+    r = client.get("/v1/states", params={"n": 6, "kind": "cyclic", "limit": 50_001})
+    assert r.status_code == 422 and "limit" in r.text

@@ -13,7 +13,7 @@ from fastapi import APIRouter, Query, Request
 from fastapi.responses import Response
 from starlette.concurrency import run_in_threadpool
 
-from ...ops.pictures import MEDIA_TYPES
+from ...ops.pictures import MAX_PICTURE_STATES, MEDIA_TYPES
 from ..deps import ServiceDep
 from ..examples import KIND, MESH, MESH_DISTANCE, N
 from ..problems import responses
@@ -69,7 +69,8 @@ async def zones_picture(request: Request, svc: ServiceDep, format: FormatQuery =
     description=(
         "The states of `kind` for `n` points on a circle in label order (numbered, with a legend "
         "of labels), an edge per adjacent pair and a red loop beside each state with a self-loop "
-        "(Figs 9, 10, 19, 20). SVG by default, PNG with `?format=png`."
+        "(Figs 9, 10, 19, 20). SVG by default, PNG with `?format=png`. A kind with more than "
+        f"{MAX_PICTURE_STATES} states (n = 7: cyclic and the larger Gamma kinds) is 422: its data is in `/v1/states/graph`."
     ),
     responses={**_IMAGE, **responses(404, 422, 503)},
 )

@@ -13,6 +13,12 @@ from ..schemas import StateGraph, StatesList
 from ..schemas.common import KIND_PATTERN
 from . import reply, reply_once
 
+#: states (nodes) per page unless ``limit`` says otherwise, and the most one page holds: every
+#: kind of n <= 6 fits one page; n = 7's larger kinds (cyclic: 171228 states, an 85 MB graph)
+#: come in pages of a few MB
+PAGE = 10_000
+MAX_PAGE = 50_000
+
 router = APIRouter(prefix="/v1/states", tags=["states"])
 
 NQuery = Annotated[int, Query(description="number of points (a stored n)", ge=3, le=64, openapi_examples=N)]
@@ -25,6 +31,11 @@ KindQuery = Annotated[
         json_schema_extra={"pattern": KIND_PATTERN},
     ),
 ]
+OffsetQuery = Annotated[int, Query(ge=0, le=10**9, description="first state of the page (label order)")]
+LimitQuery = Annotated[
+    int, Query(ge=1, le=MAX_PAGE, description=f"states per page (default {PAGE}, at most {MAX_PAGE}); `next_offset` "
+               "in the answer gives the next page")
+]
 
 
 @router.get(
@@ -35,12 +46,15 @@ KindQuery = Annotated[
         "Every state of `kind` for `n` points in ascending label order (a label is the lowest sign "
         "vector of the state's strata, `+` < `-`): its number of strata, whether it is internal, "
         "whether two adjacent strata share it (a self-loop), and its degree in the state graph. "
-        "An n the store does not hold is 404; an unknown kind is 422."
+        "An n the store does not hold is 404; an unknown kind is 422. One page holds at most `limit` "
+        f"states (default {PAGE}: every kind of n <= 6 fits one page); `next_offset` gives the next page."
     ),
     responses=responses(404, 422, 503, notes={422: "An unknown `kind` for this n is `invalid-input`"}),
 )
-def list_states(svc: ServiceDep, n: NQuery, kind: KindQuery = "sn"):
-    return reply_once(svc, (n, kind), StatesList, lambda: svc.states(n, kind))
+def list_states(svc: ServiceDep, n: NQuery, kind: KindQuery = "sn", offset: OffsetQuery = 0, limit: LimitQuery = PAGE):
+    if offset == 0 and svc.state_count(n, kind) <= limit:  # the whole list: serialised once
+        return reply_once(svc, (n, kind), StatesList, lambda: svc.states(n, kind))
+    return reply(StatesList, svc.states(n, kind, offset, limit))
 
 
 @router.get(
@@ -50,9 +64,13 @@ def list_states(svc: ServiceDep, n: NQuery, kind: KindQuery = "sn"):
     description=(
         "Node-link JSON (networkx `node_link_data`, edges under `links`): nodes are state labels "
         "with their `size` and `self_loop`, links carry `weight`, the number of stratum "
-        "adjacencies between the two states; self-loops are included."
+        "adjacencies between the two states; self-loops are included. One page holds at most `limit` "
+        f"nodes (default {PAGE}; n = 7 cyclic has 171228) in label order and the links whose `source` is "
+        "among them, so the pages together hold every link once; `next_offset` gives the next page."
     ),
     responses=responses(404, 422, 503, notes={422: "An unknown `kind` for this n is `invalid-input`"}),
 )
-def state_graph(svc: ServiceDep, n: NQuery, kind: KindQuery = "sn"):
-    return reply_once(svc, (n, kind), StateGraph, lambda: svc.state_graph(n, kind))
+def state_graph(svc: ServiceDep, n: NQuery, kind: KindQuery = "sn", offset: OffsetQuery = 0, limit: LimitQuery = PAGE):
+    if offset == 0 and svc.state_count(n, kind) <= limit:
+        return reply_once(svc, (n, kind), StateGraph, lambda: svc.state_graph(n, kind))
+    return reply(StateGraph, svc.state_graph(n, kind, offset, limit))

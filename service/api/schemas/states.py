@@ -21,7 +21,9 @@ class StatesList(BaseModel):
     n: int
     kind: KindOut
     description: str
-    count: int
+    count: int = Field(description="every state of the kind (the page holds `states`)")
+    offset: int = Field(default=0, description="index of the page's first state in label order")
+    next_offset: int | None = Field(default=None, description="`offset` of the next page; null on the last")
     states: list[StateItem]
 
 
@@ -62,5 +64,9 @@ class StateGraph(BaseModel):
     directed: bool
     multigraph: bool
     graph: GraphAttrs
+    total_nodes: int = Field(description="every state of the kind (the page holds `nodes`)")
+    total_links: int = Field(description="every link of the graph (the pages together hold each once)")
+    offset: int = Field(default=0, description="index of the page's first node in label order")
+    next_offset: int | None = Field(default=None, description="`offset` of the next page; null on the last")
     nodes: list[GraphNode]
     links: list[GraphLink]
