@@ -69,11 +69,11 @@ class Checker:
         r = self.http.request(method, path, **kw)
         return r, (time.perf_counter() - t) * 1000
 
-    def check(self, name: str, method: str, path: str, verify=None, repeat: int = 1, **kw):
+    def check(self, name: str, method: str, path: str, verify=None, repeat: int = 1, expect: int = 200, **kw):
         """Call once (cold), verify the answer, then ``repeat`` more times (warm latency)."""
         r, first = self.call(method, path, **kw)
         warm = [self.call(method, path, **kw)[1] for _ in range(repeat)] if r.status_code == 200 else []
-        result, ok = "", r.status_code == 200
+        result, ok = "", r.status_code == expect
         if ok and verify is not None:
             try:
                 result = verify(r) or "ok"
@@ -320,12 +320,25 @@ def run_checks(ck: Checker, rng, n_plans: int) -> None:
     ck.check("mesh/distance m=7", "POST", "/v1/mesh/distance", None,
              json={"meshes": [{"vertices": V.tolist(), "corners": corners}, {"vertices": (V * 1.1).tolist(),
                                                                              "corners": corners}], "m": 7})
-    ck.check("pictures/zones m=7", "POST", "/v1/pictures/zones", None,
+    def svg(r):
+        assert r.headers["content-type"].startswith("image/svg+xml") and r.content.startswith(b"<?xml"), "not an SVG"
+        return "svg"
+
+    ck.check("pictures/zones m=7", "POST", "/v1/pictures/zones", svg,
              json={"vertices": V.tolist(), "corners": corners, "m": 7})
-    ck.check("pictures/plan", "POST", "/v1/pictures/plan", None, json={"points": P.tolist(), "target": {"signs": PLUS}})
+    ck.check("pictures/plan", "POST", "/v1/pictures/plan", svg, json={"points": P.tolist(), "target": {"signs": PLUS}})
     for kind in kinds:
-        ck.check(f"pictures/state-graph {kind}", "GET", "/v1/pictures/state-graph", None,
-                 params={"n": N, "kind": kind})
+        big = counts["states"][kind] > 6000  # ops.pictures.MAX_PICTURE_STATES: refused with a clear 422
+        def v_picture(r, kind=kind, big=big):
+            if big:
+                assert r.status_code == 422 and r.json()["detail"].startswith(
+                    f"the {kind} state graph of n=7 has {counts['states'][kind]} states; a picture draws at most")
+                return "422 as documented (too many states to draw)"
+            assert r.headers["content-type"].startswith("image/svg+xml") and r.content.startswith(b"<?xml")
+            return "svg"
+
+        ck.check(f"pictures/state-graph {kind}", "GET", "/v1/pictures/state-graph", v_picture,
+                 expect=422 if big else 200, params={"n": N, "kind": kind})
 
 
 def main(argv=None) -> int:

@@ -3,6 +3,9 @@
 - ``stratifications_n5``: ``{n: Stratification}`` for n = 3..5 (exact), as the core built them.
 - ``store_path_n5``: a SQLite store of exactly those (exact, n <= 5).
 - ``store_path_n6``: a SQLite store for n <= 6 (exact) -- the only n = 6 build of the suite.
+- ``n7_orbits``, ``n7_pool``: the n = 7 strata under S_7 and a witness of every orbit.
+- ``small_n7``: a compact n = 7 Stratification of a few orbits (``tests/n7small.py``), and
+  ``store_path_small_n7``: a SQLite store of n <= 6 plus it (what CI serves at n = 7).
 
 The stores are shared: a test that modifies one must copy it first (``copy_store``).
 """
@@ -68,3 +71,50 @@ def copy_store(tmp_path):
         return dst
 
     return copy
+
+
+@pytest.fixture(scope="session")
+def n7_orbits():
+    """(codes, rep, perm) of the n = 7 strata under S_7 (``orbit_labels``)."""
+    from service.core.enumerate import enumerate_strata
+    from service.core.states import orbit_labels, sn_generators
+
+    codes = enumerate_strata(7)
+    _, rep, perm = orbit_labels(codes, 7, sn_generators(7))
+    return codes, rep, perm
+
+
+@pytest.fixture(scope="session")
+def n7_pool(n7_orbits):
+    """Realisations of every S_7 orbit representative, grown from n = 6 (as the build does)."""
+    from service.core import stratify
+
+    codes, rep, perm = n7_orbits
+    return stratify._pool(codes, 7, rep, perm, 0, None)
+
+
+@pytest.fixture(scope="session")
+def small_n7(n7_orbits, n7_pool):
+    from n7small import few_orbits
+
+    return few_orbits(*n7_orbits, n7_pool, k=4)
+
+
+@pytest.fixture(scope="session")
+def strata_small_n7(store_path_n6, small_n7) -> dict:
+    """{n: Stratification}: n = 3..6 as stored, and the few n = 7 orbits."""
+    from service.store.read import open_store
+
+    with open_store(store_path_n6) as store:
+        strats = {n: store.load(n) for n in store.n_values()}
+    strats[7] = small_n7
+    return strats
+
+
+@pytest.fixture(scope="session")
+def store_path_small_n7(tmp_path_factory, strata_small_n7) -> Path:
+    from service.store.build import write_store
+
+    path = tmp_path_factory.mktemp("store_small_n7") / "clothstrata.sqlite"
+    write_store(path, strata_small_n7, missed_dir=path.parent)
+    return path

@@ -5,7 +5,8 @@ already has), renders SVG and PNG headless with its Agg backend, and is driven h
 object API (``Figure``, no pyplot state), so pictures can be drawn from the server's threads.
 SVG keeps text as ``<text>`` (``svg.fonttype = none``) and every drawn group carries an id
 (``zone-<label>``, ``on-wall``, ``corners``, ``node-<label>``, ``self-loop-<label>``, ``edges``,
-``cell-<i>-<j>``), so a test or a browser can find what was drawn; output is deterministic
+``cell-<i>-<j>``; a state graph of more than 200 states draws its nodes and loops as one
+``nodes`` and one ``self-loops`` group), so a test or a browser can find what was drawn; output is deterministic
 (fixed hash salt, no date).
 """
 
@@ -29,6 +30,7 @@ _PALETTE = "tab20"
 #: the most states a state-graph picture draws (one marker each): every kind of n <= 6 and the
 #: smaller ones of n = 7 (sigma: 5696); cyclic at n = 7 (171228) would take minutes
 MAX_PICTURE_STATES = 6_000
+_PER_NODE_MAX = 200  # up to this many states, each node and self-loop is its own SVG group
 
 
 def _figure(width: float, height: float):
@@ -128,24 +130,30 @@ class PictureOps(MeshOps):
 
         ax.add_collection(LineCollection(segs, colors="0.55", linewidths=0.6 if k > 40 else 1.0, gid="edges"))
         loop_r = 0.06 if k <= 40 else 0.025
-        for lab in labels:
-            if g.has_edge(lab, lab):
+        looped = [lab for lab in labels if g.has_edge(lab, lab)]
+        node_size = 160 if k <= 40 else 30
+        if k <= _PER_NODE_MAX:  # one group per node and per loop, each with its own id
+            for lab in looped:
                 p = xy[index[lab]] * (1 + loop_r * 1.6)
                 ax.add_patch(Circle(p, loop_r, fill=False, edgecolor="tab:red", linewidth=1.0, gid=f"self-loop-{self._signs(lab, n)}"))
-        node_size = 160 if k <= 40 else 30
-        for lab in labels:
-            i = index[lab]
-            signs = self._signs(lab, n)
-            ax.scatter(*xy[i], s=node_size, color="tab:blue", zorder=3, gid=f"node-{signs}")
-            if k <= 40:
-                ax.annotate(str(i + 1), xy[i], ha="center", va="center", color="white", fontsize=7, zorder=4)
+            for lab in labels:
+                i = index[lab]
+                ax.scatter(*xy[i], s=node_size, color="tab:blue", zorder=3, gid=f"node-{self._signs(lab, n)}")
+                if k <= 40:
+                    ax.annotate(str(i + 1), xy[i], ha="center", va="center", color="white", fontsize=7, zorder=4)
+        else:  # thousands of states (n = 7): one collection each, drawn in seconds, not minutes
+            from matplotlib.collections import PatchCollection
+
+            circles = [Circle(xy[index[lab]] * (1 + loop_r * 1.6), loop_r) for lab in looped]
+            ax.add_collection(PatchCollection(circles, facecolor="none", edgecolor="tab:red", linewidth=0.6, gid="self-loops"))
+            ax.scatter(xy[:, 0], xy[:, 1], s=node_size / 4, color="tab:blue", zorder=3, gid="nodes")
         if k <= 40:
             from matplotlib.lines import Line2D
 
             handles = [Line2D([], [], linestyle="none", marker="$" + str(i + 1) + "$", color="black") for i in range(k)]
             ax.legend(handles, [self._signs(lab, n) for lab in labels], title="states", loc="upper left",
                       bbox_to_anchor=(1.02, 1.0), fontsize=7, ncol=1 if k <= 24 else 2)
-        loops = sum(1 for lab in labels if g.has_edge(lab, lab))
+        loops = len(looped)
         ax.set_title(f"state graph, n = {n}, {kind}: {k} states, {len(segs)} edges, {loops} self-loops (red)", fontsize=10)
         ax.set_xlim(-1.3, 1.3)
         ax.set_ylim(-1.3, 1.3)

@@ -114,4 +114,7 @@ def test_a_state_graph_too_large_to_draw_is_refused(client, monkeypatch):
         "the cyclic state graph of n=6 has 2000 states; a picture draws at most 1999 "
         "(GET /v1/states/graph gives its data, in pages)")
     monkeypatch.setattr(pictures, "MAX_PICTURE_STATES", 2000)
-    assert client.get("/v1/pictures/state-graph", params={"n": 6, "kind": "cyclic"}).status_code == 200
+    r = client.get("/v1/pictures/state-graph", params={"n": 6, "kind": "cyclic"})
+    assert r.status_code == 200
+    groups = _groups(r.content)  # beyond 200 states: one group of nodes, one of loops
+    assert "nodes" in groups and "self-loops" in groups and not any(g.startswith("node-") for g in groups)

@@ -20,9 +20,8 @@ def _stored(values, codes):
 
 
 @pytest.fixture(scope="module")
-def pool(n7_orbits):
-    codes, rep, perm = n7_orbits
-    return stratify._pool(codes, 7, rep, perm, 0, None)
+def pool(n7_pool):
+    return n7_pool
 
 
 def test_every_orbit_has_a_witness(n7_orbits, pool):

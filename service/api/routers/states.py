@@ -2,22 +2,47 @@
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
 from typing import Annotated
+from weakref import WeakKeyDictionary
 
 from fastapi import APIRouter, Query
+from fastapi.responses import Response
 
 from ..deps import ServiceDep
 from ..examples import KIND, N
 from ..problems import responses
 from ..schemas import StateGraph, StatesList
 from ..schemas.common import KIND_PATTERN
-from . import reply, reply_once
+from . import _adapter, reply_once
 
 #: states (nodes) per page unless ``limit`` says otherwise, and the most one page holds: every
 #: kind of n <= 6 fits one page; n = 7's larger kinds (cyclic: 171228 states, an 85 MB graph)
 #: come in pages of a few MB
 PAGE = 10_000
 MAX_PAGE = 50_000
+#: serialised pages kept per loaded service (validating a 10000-node page costs 1-3 s)
+PAGES_KEPT = 8
+_PAGES: WeakKeyDictionary = WeakKeyDictionary()
+_PAGES_LOCK = threading.Lock()
+
+
+def _page_reply(svc, key, model, make) -> Response:
+    """One page as JSON, from a small per-service LRU of serialised pages."""
+    with _PAGES_LOCK:
+        cache = _PAGES.setdefault(svc, OrderedDict())
+        body = cache.get((model, key))
+        if body is not None:
+            cache.move_to_end((model, key))
+    if body is None:  # two threads may both serialise one page: the same bytes
+        adapter = _adapter(model)
+        body = adapter.dump_json(adapter.validate_python(make()), by_alias=True)
+        with _PAGES_LOCK:
+            cache[(model, key)] = body
+            while len(cache) > PAGES_KEPT:
+                cache.popitem(last=False)
+    return Response(body, media_type="application/json")
 
 router = APIRouter(prefix="/v1/states", tags=["states"])
 
@@ -54,7 +79,7 @@ LimitQuery = Annotated[
 def list_states(svc: ServiceDep, n: NQuery, kind: KindQuery = "sn", offset: OffsetQuery = 0, limit: LimitQuery = PAGE):
     if offset == 0 and svc.state_count(n, kind) <= limit:  # the whole list: serialised once
         return reply_once(svc, (n, kind), StatesList, lambda: svc.states(n, kind))
-    return reply(StatesList, svc.states(n, kind, offset, limit))
+    return _page_reply(svc, (n, kind, offset, limit), StatesList, lambda: svc.states(n, kind, offset, limit))
 
 
 @router.get(
@@ -73,4 +98,4 @@ def list_states(svc: ServiceDep, n: NQuery, kind: KindQuery = "sn", offset: Offs
 def state_graph(svc: ServiceDep, n: NQuery, kind: KindQuery = "sn", offset: OffsetQuery = 0, limit: LimitQuery = PAGE):
     if offset == 0 and svc.state_count(n, kind) <= limit:
         return reply_once(svc, (n, kind), StateGraph, lambda: svc.state_graph(n, kind))
-    return reply(StateGraph, svc.state_graph(n, kind, offset, limit))
+    return _page_reply(svc, (n, kind, offset, limit), StateGraph, lambda: svc.state_graph(n, kind, offset, limit))
