@@ -38,6 +38,7 @@ from .errors import InvalidInput, NoPath, NotAStratum
 from .model import Stratification
 from .signs import decode, n_triples, to_string, triple_index, triples
 from .search import Path, Search
+from .search import _Rows as _CsrRows  # CSR rows as Python ints (also the quotient graphs')
 from .states import state_graph
 
 __all__ = [
@@ -120,26 +121,6 @@ def _csr(edge_a, edge_b, size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     slot = indptr[ea] + n_low[ea] + (np.arange(E) - start_a[ea])
     nbr[slot], edge[slot] = eb, eid
     return indptr, nbr, edge
-
-
-class _CsrRows:
-    """``rows[u]``: the (neighbour, edge) pairs of stratum u, read from the CSR arrays."""
-
-    __slots__ = ("indptr", "nbr", "edge")
-
-    def __init__(self, indptr: np.ndarray, nbr: np.ndarray, edge: np.ndarray):
-        # memoryviews of the arrays (no copy): indexing one gives a Python int and slicing one
-        # is a view, several times cheaper per row than numpy scalars and .tolist() in A*
-        self.indptr, self.nbr, self.edge = (
-            memoryview(np.ascontiguousarray(x)) for x in (indptr, nbr, edge)
-        )
-
-    def __len__(self) -> int:
-        return len(self.indptr) - 1
-
-    def __getitem__(self, u: int) -> list[tuple[int, int]]:
-        lo, hi = self.indptr[u], self.indptr[u + 1]
-        return list(zip(self.nbr[lo:hi], self.edge[lo:hi]))
 
 
 def link_sub_atlases(atlases, min_strata: int = _LIST_MAX) -> None:

@@ -18,7 +18,6 @@ Hamming distance, whose bound is cheap; A* then uses the minimum over all member
 from __future__ import annotations
 
 import heapq
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,7 +25,10 @@ import numpy as np
 from .errors import NoPath
 from .signs import n_triples
 
-__all__ = ["Path", "Search"]
+__all__ = ["ORBIT_KINDS", "Path", "Search"]
+
+#: state kinds whose states are orbits of a group of relabellings (see service.core.states)
+ORBIT_KINDS = frozenset({"sn", "cyclic"})
 
 
 @dataclass(frozen=True)
@@ -98,20 +100,20 @@ class Search:
             d = np.bitwise_count(self.codes[targets] ^ self.codes[source])
             nearest = targets[d == d.min()]
             near, h_near, h = set(nearest.tolist()), self._heuristic(nearest), None
-        steps, descended = self._descend(source, near, h_near, edge_ok, blocked)
+        steps, descended = self._descend(self._adj, source, near, h_near, edge_ok, blocked)
         if steps is not None:
             return Path(steps, descended)
         return self._astar(source, targets, edge_ok, blocked, movable, h, descended)
 
-    def _descend(self, source: int, near: set, h, edge_ok, blocked):
-        """(steps, expanded): a path of exactly h(source) crossings to ``near`` through
-        neighbours lowering h by one each (the first in adjacency order), or (None, expanded).
+    @staticmethod
+    def _descend(adj, source: int, near: set, h, edge_ok, blocked):
+        """(steps, expanded): a path of exactly h(source) steps to ``near`` through neighbours
+        lowering h by one each (the first in adjacency order), or (None, expanded).
 
-        h is consistent and has the parity of the Hamming distance, so a neighbour's h is one
-        less or one more; a node found dead ends at its h and stays dead."""
+        h is a consistent lower bound, so such a path is a shortest one. A node is entered only
+        at depth h(source) - h(node), so one found to dead-end stays dead."""
         if source in near:
             return [(source, -1)], 1
-        adj = self._adj
         path = [(source, -1)]
         rest = [h(source)]
         todo = [iter(adj[source])]
@@ -194,10 +196,10 @@ class Search:
 
         return h
 
-    def _astar(self, source, targets, edge_ok, blocked, movable, h=None, expanded=0) -> Path:
+    def _astar(self, source, targets, edge_ok, blocked, movable, h=None, expanded=0, adj=None, whats="strata") -> Path:
         is_target = set(targets.tolist())
         h = self._heuristic(targets) if h is None else h
-        adj = self._adj
+        adj = self._adj if adj is None else adj
         g = {source: 0}
         parent = {source: (-1, -1)}
         heap = [(h(source), 0, source)]
@@ -218,7 +220,7 @@ class Search:
                     parent[v] = (u, e)
                     heapq.heappush(heap, (nv + h(v), -nv, v))
         raise NoPath(
-            self._why(len(closed), movable, "strata"), "unreachable", len(closed)
+            self._why(len(closed), movable, whats), "unreachable", len(closed)
         )
 
     @staticmethod
@@ -254,34 +256,81 @@ class Search:
     ) -> Path:
         """A shortest path between states of ``kind`` (indices into :meth:`state_labels`) on
         the quotient graph; each step's edge is the lowest allowed stratum adjacency realising
-        it. ``avoid``: state indices. Self-loops are never steps."""
-        labels, of = self._state_index(kind)
-        k = labels.size
-        blocked = np.zeros(k, dtype=bool)
-        if avoid is not None:
-            blocked[np.asarray(list(avoid), dtype=np.int64)] = True
-        self._check_ends(bool(blocked[source]), np.asarray([target]), blocked[[target]], "state", "states")
-        adj = self._quotient_adjacency(kind, None if movable is None else frozenset(int(p) for p in movable))
-        parent = {source: (-1, -1)}
-        queue = deque([source])
-        while queue:
-            u = queue.popleft()
-            if u == target:
-                return Path(self._unwind(parent, u), len(parent))
-            for v, e in adj.get(u, ()):
-                if v not in parent and not blocked[v]:
-                    parent[v] = (u, e)
-                    queue.append(v)
-        raise NoPath(self._why(len(parent), movable, "states"), "unreachable", len(parent))
+        it. ``avoid``: state indices. Self-loops are never steps.
 
-    def _quotient_adjacency(self, kind: str, movable: frozenset | None) -> dict[int, list[tuple[int, int]]]:
-        """State index -> [(neighbour state, lowest allowed stratum edge realising it)], the
-        quotient graph of ``kind`` restricted to the edges ``movable`` may cross; cached per
-        (kind, movable set), the most recent 256 of them."""
+        For kinds whose states are orbits of a group of relabellings (:data:`ORBIT_KINDS`,
+        targets of at most 64 strata): the descent, then A*, with the bound of
+        :meth:`_orbit_bound` (at n = 7 the cyclic quotient has 171 228 states; a BFS visited
+        most of them per query). Otherwise a bidirectional BFS: whole levels, the smaller
+        frontier first; the first state reached from both sides closes a shortest path (every
+        state met in that level lies at the same total distance)."""
+        labels, of = self._state_index(kind)
+        blocked = set() if avoid is None else set(int(x) for x in avoid)
+        targets = np.asarray([target])
+        self._check_ends(source in blocked, targets, np.asarray([target in blocked]), "state", "states")
+        rows = self._quotient_adjacency(kind, None if movable is None else frozenset(int(p) for p in movable))
+        if source == target:
+            return Path([(source, -1)], 1)
+        if kind in ORBIT_KINDS:
+            members = self.codes[self.members(kind, int(labels[target]))].tolist()
+            if len(members) <= 64:
+                h = self._orbit_bound(kind, members)
+                steps, descended = self._descend(rows, source, {target}, h, None, blocked)
+                if steps is not None:
+                    return Path(steps, descended)
+                return self._astar(source, targets, None, blocked, movable, h, descended, rows, "states")
+        fwd, bwd = {source: (-1, -1)}, {target: (-1, -1)}
+        ahead, behind = [source], [target]
+        while ahead:
+            forward = len(ahead) <= len(behind) or not behind
+            front, mine, other = (ahead, fwd, bwd) if forward else (behind, bwd, fwd)
+            nxt = []
+            for u in front:
+                for v, e in rows[u]:
+                    if v in mine or v in blocked:
+                        continue
+                    mine[v] = (u, e)
+                    if v in other and behind:
+                        steps = self._unwind(fwd, v)
+                        while bwd[v][0] != -1:
+                            v, e = bwd[v]
+                            steps.append((v, e))
+                        return Path(steps, len(fwd) + len(bwd))
+                    nxt.append(v)
+            if forward:
+                ahead = nxt
+            else:
+                behind = nxt
+                if not behind:  # the target's component is closed: count what the source reaches
+                    bwd = {}
+        raise NoPath(self._why(len(fwd), movable, "states"), "unreachable", len(fwd))
+
+    def _orbit_bound(self, kind: str, members: list[int]):
+        """h(state) = the least Hamming distance from its label to a member of the target.
+
+        States of an orbit kind are orbits of a group G acting by signed permutations of the
+        signs, which keep Hamming distances; so the least distance from a member of a state to
+        the target orbit is the same for every member. One quotient step joins two adjacent
+        strata, one sign apart: h changes by at most one, h is consistent, and h(target) = 0."""
+        labels = self._state_index(kind)[0]
+        cache = self.__dict__.setdefault("_label_lists", {})
+        codes = cache.get(kind)
+        if codes is None:
+            codes = cache[kind] = memoryview(np.ascontiguousarray(labels, dtype=np.int64))
+        if len(members) == 1:
+            t = members[0]
+            return lambda v: (codes[v] ^ t).bit_count()
+        return lambda v: min((codes[v] ^ t).bit_count() for t in members)
+
+    def _quotient_adjacency(self, kind: str, movable: frozenset | None) -> "_Rows":
+        """``rows[state]``: [(neighbour state, lowest allowed stratum edge realising it)] in
+        ascending order, the quotient graph of ``kind`` restricted to the edges ``movable`` may
+        cross, as CSR arrays (n = 7, cyclic: 171 228 states); cached per (kind, movable set),
+        the most recent 256 of them and at most 256 MB."""
         cache = self.__dict__.setdefault("_quotient_cache", {})
         key = (kind, movable)
-        adj = cache.pop(key, None)
-        if adj is None:
+        rows = cache.pop(key, None)
+        if rows is None:
             labels, of = self._state_index(kind)
             k = labels.size
             ea = np.asarray(self.strat.edge_a, dtype=np.int64)
@@ -294,12 +343,43 @@ class Search:
             lo, hi = np.minimum(sa, sb), np.maximum(sa, sb)
             keys, first = np.unique(lo * k + hi, return_index=True)
             rep = edges[first]
-            adj = {}
-            for key2, e in zip(keys.tolist(), rep.tolist()):
-                a, b = divmod(key2, k)
-                adj.setdefault(a, []).append((b, e))
-                adj.setdefault(b, []).append((a, e))
-            if len(cache) >= 256:
+            a, b = np.divmod(keys, k)
+            src, dst = np.concatenate([a, b]), np.concatenate([b, a])
+            order = np.lexsort((dst, src))
+            indptr = np.concatenate([[0], np.cumsum(np.bincount(src, minlength=k))])
+            rows = _Rows(indptr, dst[order].astype(np.int32), np.concatenate([rep, rep])[order].astype(np.int32))
+            if src.size <= _LIST_ARCS:  # small quotients as Python lists: faster rows
+                rows = _ListRows(rows)
+            while cache and (len(cache) >= 256 or sum(r.nbytes for r in cache.values()) + rows.nbytes > 256 << 20):
                 cache.pop(next(iter(cache)))
-        cache[key] = adj  # most recently used last
-        return adj
+        cache[key] = rows  # most recently used last
+        return rows
+
+
+#: quotient graphs of up to this many arcs are kept as Python lists (about 72 bytes an arc)
+_LIST_ARCS = 400_000
+
+
+class _ListRows(list):
+    """The rows of a :class:`_Rows` as a list of lists, with its ``nbytes`` estimate."""
+
+    def __init__(self, rows: "_Rows"):
+        super().__init__(rows[u] for u in range(len(rows)))
+        self.nbytes = 72 * len(rows.nbr) + 64 * len(rows)
+
+
+class _Rows:
+    """``rows[u]``: the (neighbour, edge) pairs of node u from CSR arrays, as Python ints."""
+
+    __slots__ = ("indptr", "nbr", "edge", "nbytes")
+
+    def __init__(self, indptr: np.ndarray, nbr: np.ndarray, edge: np.ndarray):
+        self.nbytes = int(indptr.nbytes + nbr.nbytes + edge.nbytes)
+        self.indptr, self.nbr, self.edge = (memoryview(np.ascontiguousarray(x)) for x in (indptr, nbr, edge))
+
+    def __len__(self) -> int:
+        return len(self.indptr) - 1
+
+    def __getitem__(self, u: int) -> list[tuple[int, int]]:
+        lo, hi = self.indptr[u], self.indptr[u + 1]
+        return list(zip(self.nbr[lo:hi], self.edge[lo:hi]))

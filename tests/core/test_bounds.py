@@ -166,3 +166,68 @@ def test_permutations_of_rows_agree(atlases):
     for g in list(permutations(range(5)))[::17]:
         p = a.indices_of(encode_many(act_many(g, signs)))
         assert np.array_equal(table[np.ix_(p, p)], table)
+
+
+def _quotient(a: Atlas, kind: str) -> nx.Graph:
+    of = a.state_of(kind)
+    q = nx.Graph()
+    q.add_nodes_from(range(a.state_labels(kind).size))
+    q.add_edges_from((int(of[x]), int(of[y])) for x, y in zip(a.strat.edge_a.tolist(), a.strat.edge_b.tolist()) if of[x] != of[y])
+    return q
+
+
+@pytest.mark.parametrize("kind", ["cyclic", "sn"])
+def test_orbit_bound_is_consistent_and_below_the_quotient_distance(atlases, kind):
+    a = atlases[6]
+    q = _quotient(a, kind)
+    rng = np.random.default_rng(17)
+    for t in rng.integers(0, a.state_labels(kind).size, 5).tolist():
+        h = a._orbit_bound(kind, a.codes[a.members(kind, int(a.state_labels(kind)[t]))].tolist())
+        dist = nx.single_source_shortest_path_length(q, t)
+        assert h(t) == 0 and all(h(v) <= d for v, d in dist.items())
+        assert all(abs(h(x) - h(y)) <= 1 for x, y in q.edges)
+
+
+@pytest.mark.parametrize("kind", ["cyclic", "sigma", "gamma_nm_5"])
+def test_state_paths_on_six_points_match_quotient_bfs(atlases, kind):
+    """cyclic: descent and A* with the orbit bound; sigma, gamma: the bidirectional BFS."""
+    a = atlases[6]
+    of = a.state_of(kind)
+    q = _quotient(a, kind)
+    rng = np.random.default_rng(19)
+    k = a.state_labels(kind).size
+    for s, t in rng.integers(0, k, size=(80, 2)).tolist():
+        path = a.shortest_state_path(kind, s, t)
+        assert path.length == nx.shortest_path_length(q, s, t)
+        assert path.steps[0] == (s, -1) and path.steps[-1][0] == t
+        for (p, _), (r, e) in zip(path.steps, path.steps[1:]):
+            assert {int(of[a.strat.edge_a[e]]), int(of[a.strat.edge_b[e]])} == {p, r}
+        assert a.shortest_state_path(kind, s, t).steps == path.steps
+    avoid = set(rng.integers(0, k, 30).tolist())
+    for s, t in rng.integers(0, k, size=(40, 2)).tolist():
+        g = q.copy()
+        g.remove_nodes_from(avoid)
+        try:
+            path = a.shortest_state_path(kind, s, t, avoid=sorted(avoid))
+        except NoPath as exc:
+            assert s in avoid or t in avoid or not nx.has_path(g, s, t)
+            if exc.reason == "unreachable":
+                assert exc.reachable == len(nx.node_connected_component(g, s))
+            continue
+        assert path.length == nx.shortest_path_length(g, s, t)
+        assert not avoid.intersection(x for x, _ in path.steps)
+
+
+@pytest.mark.parametrize("kind", ["cyclic", "sigma"])
+def test_a_walled_in_target_state_reports_what_the_source_reaches(atlases, kind):
+    a = atlases[6]
+    q = _quotient(a, kind)
+    t = 5
+    ring = sorted(q.neighbors(t))
+    g = q.copy()
+    g.remove_nodes_from(ring)
+    s = next(x for x in range(q.number_of_nodes()) if x != t and x not in ring)
+    with pytest.raises(NoPath) as exc:
+        a.shortest_state_path(kind, s, t, avoid=ring)
+    assert exc.value.reason == "unreachable"
+    assert exc.value.reachable == len(nx.node_connected_component(g, s)) > 1
