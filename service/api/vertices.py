@@ -42,7 +42,7 @@ def split_vertices(body: bytes) -> tuple[bytes, np.ndarray] | None:
     The vertices are (N, d) for rows ``[[x, y, z], ...]`` (d = 2, 3, 4) and (K,) for a flat list.
     """
     at = body.find(_KEY)
-    if at < 0 or body.find(_KEY, at + 1) >= 0:
+    if at < 0:
         return None
     i = _skip_ws(body, at + len(_KEY))
     if body[i : i + 1] != b":":
@@ -58,10 +58,13 @@ def split_vertices(body: bytes) -> tuple[bytes, np.ndarray] | None:
     if not seg.endswith(b"]"):
         return None
     nested = body[_skip_ws(body, start + 1) : _skip_ws(body, start + 1) + 1] == b"["
+    end = start + len(seg)
+    if body.find(_KEY, end) >= 0:  # the key twice (the array itself holds no quote)
+        return None
     values = _rows(seg) if nested else _flat(seg)
     if values is None:
         return None
-    return body[:start] + b"[]" + body[start + len(seg) :], values
+    return body[:start] + b"[]" + body[end:], values
 
 
 def _flat(seg: bytes) -> np.ndarray | None:

@@ -174,8 +174,8 @@ class VertexSigns:
     def codes(self) -> np.ndarray:
         """(N',) 10-bit codes of the 5-point sign vectors (meaningless where ``near``)."""
         corner = int(((self.corner_signs < 0).astype(np.int64) << np.arange(3, -1, -1)).sum())
-        bits = (self.signs < 0).astype(np.int64) << np.arange(5, -1, -1)
-        return (corner << 6) | bits.sum(axis=1)
+        bits = np.packbits(self.signs < 0, axis=1).reshape(-1) >> 2  # the 6 signs, d_125 highest
+        return (corner << 6) | bits.astype(np.int64)
 
 
 def vertex_signs(points: np.ndarray, corners, atol: float = 0.0) -> VertexSigns:

@@ -4,16 +4,23 @@ request and the same errors as parsing the whole body, and the shortcut taken wh
 from __future__ import annotations
 
 import json
+import threading
+import time
 
 import numpy as np
 import pytest
 from fastapi.exceptions import RequestValidationError
 from hypothesis import given, settings, strategies as st
 
+from fastapi.testclient import TestClient
+
+from service.api import Settings, create_app
 from service.api.examples import _CORNERS, _GRID
 from service.api.routers.mesh import parse_json, parse_mesh_json, vertex_array
 from service.api.schemas import MeshRequest
 from service.api.vertices import split_vertices
+from service.ops import Service
+from service.ops.deadline import checkpoint
 
 
 def _slow(body: bytes):
@@ -158,3 +165,33 @@ def test_a_large_body_takes_the_shortcut(client):
         assert r.status_code == 200 and r.json()["n_vertices"] == 2000
     flat = json.dumps({"vertices": v.ravel().tolist(), "dim": 3, "corners": [0, 1, 2, 3]})
     assert client.post("/v1/mesh/distribution", content=flat, headers={"content-type": "application/json"}).json() == r.json()
+
+
+class _SlowMesh(Service):
+    """mesh_distribution records its thread, then loops slowly, calling checkpoint() as the ops do."""
+
+    def __init__(self, *a, **k):
+        super().__init__(*a, **k)
+        self.threads: list[str] = []
+        self.stopped = threading.Event()
+
+    def mesh_distribution(self, vertices, corners, *a, **k):
+        self.threads.append(threading.current_thread().name)
+        try:
+            for _ in range(300):  # 3 s unless stopped
+                checkpoint()
+                time.sleep(0.01)
+        except BaseException:
+            self.stopped.set()
+            raise
+        return super().mesh_distribution(vertices, corners, *a, **k)
+
+
+def test_mesh_work_runs_in_the_work_pool_under_its_deadline(svc):
+    slow = _SlowMesh({n: a.strat for n, a in svc.atlases.items() if n <= 5}, limits=svc.limits)
+    with TestClient(create_app(Settings(request_timeout=0.3), service=slow)) as c:
+        r = c.post("/v1/mesh/distribution", json={"vertices": _GRID, "corners": _CORNERS})
+        assert r.status_code == 504 and r.json()["type"] == "/problems/deadline-exceeded"
+        assert slow.stopped.wait(2)
+        # the route runs the work in the request's WorkPool worker itself: no second hop
+        assert len(slow.threads) == 1 and slow.threads[0].startswith("clothstrata-work-")

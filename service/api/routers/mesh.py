@@ -6,7 +6,9 @@ about twice as fast as FastAPI's ``json.loads`` followed by validation of Python
 turn the vertices into one numpy array. ``/v1/mesh/distribution`` also takes the vertices as
 binary: ``application/octet-stream`` (little-endian float64 or float32 rows, with an
 ``X-Shape: N,3`` header) or ``application/x-npy`` (a ``.npy`` file), the other fields then coming
-as query parameters. The work runs in the thread pool, off the event loop.
+as query parameters. The work runs off the event loop: in the request's own
+:class:`~service.api.offload.WorkPool` worker (with its deadline and cancellation), where
+:class:`~service.api.offload.BodyGate` has put it, without a second hop to another thread.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from fastapi.exceptions import RequestValidationError
 from pydantic import BaseModel, ValidationError
 from starlette.concurrency import run_in_threadpool
 
+from ...ops.deadline import current_token
 from ..deps import ServiceDep
 from ..examples import MESH, MESH_DISTANCE
 from ..problems import responses
@@ -28,11 +31,20 @@ from ..schemas.mesh import MeshParams
 from ..vertices import split_vertices
 from . import reply
 
-__all__ = ["router", "parse_json", "parse_mesh_json", "vertex_array", "binary_vertices", "query_params"]
+__all__ = ["router", "run_work", "parse_json", "parse_mesh_json", "vertex_array", "binary_vertices", "query_params"]
 
 router = APIRouter(prefix="/v1/mesh", tags=["mesh"])
 
 _BINARY = ("application/octet-stream", "application/x-npy")
+
+
+async def run_work(fn, *args):
+    """``fn(*args)`` off the event loop: right here when the request already runs in a WorkPool
+    worker (a thread and event loop of its own; the deadline token is set), else in the thread
+    pool (an app mounted without :class:`~service.api.offload.BodyGate`)."""
+    if current_token() is not None:
+        return fn(*args)
+    return await run_in_threadpool(fn, *args)
 
 
 def _invalid(loc: tuple, msg: str, kind: str = "value_error", where: str = "body") -> RequestValidationError:
@@ -250,7 +262,7 @@ def _distribution(svc, body: bytes, media_type: str, headers, request: Request):
 async def mesh_distribution(request: Request, svc: ServiceDep):
     body = await request.body()
     media_type = request.headers.get("content-type", "application/json").split(";")[0].strip().lower()
-    return await run_in_threadpool(_distribution, svc, body, media_type, request.headers, request)
+    return await run_work(_distribution, svc, body, media_type, request.headers, request)
 
 
 def _distance(svc, body: bytes):
@@ -284,7 +296,7 @@ def _distance(svc, body: bytes):
 )
 async def mesh_distance(request: Request, svc: ServiceDep):
     body = await request.body()
-    return await run_in_threadpool(_distance, svc, body)
+    return await run_work(_distance, svc, body)
 
 
 _FILE_FIELDS = {
@@ -370,4 +382,4 @@ async def mesh_distribution_file(request: Request, svc: ServiceDep):
         fmt = request.query_params.get("format") or format_of(None, media_type)
         name = f"<{fmt} body>"
         values = query_params(request)
-    return await run_in_threadpool(_file_distribution, svc, data, fmt, name, values)
+    return await run_work(_file_distribution, svc, data, fmt, name, values)

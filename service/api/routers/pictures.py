@@ -1,7 +1,7 @@
 """Pictures: /v1/pictures/zones, /v1/pictures/state-graph, /v1/pictures/distances.
 
-SVG (``image/svg+xml``) by default, PNG with ``?format=png``; drawn by matplotlib in the thread
-pool (:mod:`service.ops.pictures`).
+SVG (``image/svg+xml``) by default, PNG with ``?format=png``; drawn by matplotlib
+(:mod:`service.ops.pictures`) off the event loop, in the request's WorkPool worker.
 """
 
 from __future__ import annotations
@@ -11,7 +11,6 @@ from typing import Annotated, Literal
 import numpy as np
 from fastapi import APIRouter, Query, Request
 from fastapi.responses import Response
-from starlette.concurrency import run_in_threadpool
 
 from ...ops.pictures import MAX_PICTURE_STATES, MEDIA_TYPES
 from ..deps import ServiceDep
@@ -19,7 +18,7 @@ from ..examples import KIND, MESH, MESH_DISTANCE, N
 from ..problems import responses
 from ..schemas.mesh import MeshParams
 from ..schemas.pictures import DistancesPictureRequest, ZonesPictureRequest
-from .mesh import _schema, parse_json, vertex_array
+from .mesh import _schema, parse_json, parse_mesh_json, run_work, vertex_array
 
 __all__ = ["router"]
 
@@ -34,12 +33,12 @@ def _body(model, examples) -> dict:
 
 
 def _zones(svc, body: bytes, fmt: str) -> Response:
-    req = parse_json(ZonesPictureRequest, body)
+    req, vertices = parse_mesh_json(body, ZonesPictureRequest)
     params = req.model_dump(include=set(MeshParams.model_fields) - {"m", "method", "samples", "seed"})
     kind = params.pop("kind")
     faces = None if req.faces is None else np.asarray(req.faces, dtype=np.int64).reshape(-1, 3)
     rest = None if req.rest_vertices is None else vertex_array(req.rest_vertices, req.dim, ("rest_vertices",))
-    image = svc.zones_picture(vertex_array(req.vertices, req.dim), req.corners, kind, fmt=fmt, rest_vertices=rest,
+    image = svc.zones_picture(vertices, req.corners, kind, fmt=fmt, rest_vertices=rest,
                               title=req.title, faces=faces, **params)
     return Response(image, media_type=MEDIA_TYPES[fmt])
 
@@ -59,7 +58,7 @@ def _zones(svc, body: bytes, fmt: str) -> Response:
 )
 async def zones_picture(request: Request, svc: ServiceDep, format: FormatQuery = "svg"):
     body = await request.body()
-    return await run_in_threadpool(_zones, svc, body, format)
+    return await run_work(_zones, svc, body, format)
 
 
 @router.get(
@@ -110,4 +109,4 @@ def _distances(svc, body: bytes, fmt: str) -> Response:
 )
 async def distances_picture(request: Request, svc: ServiceDep, format: FormatQuery = "svg"):
     body = await request.body()
-    return await run_in_threadpool(_distances, svc, body, format)
+    return await run_work(_distances, svc, body, format)
