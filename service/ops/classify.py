@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from functools import lru_cache
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -16,7 +15,7 @@ from ..core.errors import (
 from ..core.frames import check_up, plane_basis, plane_warnings, rows_to_points, to_plane
 from ..core.graph import NotAStratum
 from ..core.noise import estimate, noise_factors
-from ..core.orientation import coincident_pairs, near_walls, orientation_signs
+from ..core.orientation import CCW_ERRBOUND_A, coincident_pairs, near_walls, orientation_signs
 from ..core.signs import (
     MAX_CODE_N,
     encode,
@@ -66,10 +65,28 @@ def _shape_groups(configurations: Sequence):
             yield np.asarray(rows), arr
 
 
-@lru_cache(maxsize=None)
-def _pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """The index pairs i < j of n points (``np.triu_indices(n, 1)``, built once per n)."""
-    return np.triu_indices(n, 1)
+#: below this the float filter's products may have underflowed (as in service.core.orientation)
+_TINY = 2.0**-400
+
+
+def _sure_code(q: list, tri: list) -> int | None:
+    """The code of one configuration's signs (rows [x, y]) when the float filter decides every
+    triple (the same filter and bound as :func:`~service.core.orientation.orientation_signs`,
+    in Python floats: for a few points cheaper than numpy's per-call cost), else None (a zero,
+    an undecided or an overflowed determinant: the exact path decides)."""
+    code = 0
+    for i, j, k in tri:
+        ax, ay = q[i]
+        bx, by = q[j]
+        cx, cy = q[k]
+        left = (ax - cx) * (by - cy)
+        right = (ay - cy) * (bx - cx)
+        det = left - right
+        detsum = abs(left) + abs(right)
+        if not (detsum > _TINY and abs(det) > CCW_ERRBOUND_A * detsum):  # NaN and inf fail too
+            return None
+        code = 2 * code + (det < 0)
+    return code
 
 
 def _occluded(points) -> list[int]:
@@ -388,8 +405,7 @@ class ClassifyOps(ServiceBase):
         """The batch behind :meth:`classify_many`: per configuration, ``(n, index)`` when it lies
         in stored stratum ``index`` (its answer is :meth:`stratum_answer`), else the answer dict.
 
-        Configurations of one shape are classified at once (exact signs, coincidence check,
-        stratum lookup); those needing more (a wall or near one, an n beyond the store, any
+        Configurations of one shape are classified at once (exact signs, stratum lookup); those needing more (a wall or near one, an n beyond the store, any
         error) take :meth:`classify` one by one, in index order, so the first failing
         configuration's error is raised, prefixed with ``configurations[i]``.
         """
@@ -413,22 +429,28 @@ class ClassifyOps(ServiceBase):
                     raise
         return out
 
-    def stratum_keys(self, configurations: np.ndarray, tolerance: float = 0.0, normal=None, *, up=None, row_format=None) -> list:
-        """Per configuration of a (B, n, d) float array, ``(n, index)`` when it lies in stored
-        stratum ``index`` (its :meth:`classify` answer is :meth:`stratum_answer`), else None:
-        :meth:`classify` must decide it (a wall or near one, a plane warning, coincident
-        points, no stored stratum, any error). Vectorised, never raises for such cases."""
+    def stratum_indices(
+        self, configurations: np.ndarray, tolerance: float = 0.0, normal=None, *, up=None, row_format=None
+    ) -> np.ndarray:
+        """Per configuration of a (B, n, d) float array, the index of the stored stratum it lies
+        in (its :meth:`classify` answer is ``stratum_answer(n, index)``), or -1 where
+        :meth:`classify` must decide (a wall or near one, a plane warning, coincident points, no
+        stored stratum, any error). Vectorised; never raises for such configurations."""
         ok = isinstance(tolerance, (int, float)) and np.isfinite(tolerance) and tolerance >= 0
         arr = np.asarray(configurations)
         if not ok or arr.ndim != 3 or arr.dtype.kind != "f":
-            return [None] * (len(arr) if arr.ndim else 0)
-        return self._keys_of(arr, tolerance, normal, up, row_format)
+            return np.full(len(arr) if arr.ndim else 0, -1, dtype=np.int64)
+        return self._indices_of(arr, tolerance, normal, up, row_format)
 
     def _keys_of(self, arr: np.ndarray, tolerance: float, normal, up=None, row_format=None) -> list:
         """(n, index) per configuration of a (B, n, d) float array, None where :meth:`classify`
         must decide (an error, a warning, a wall or near one, no stored stratum)."""
+        n = arr.shape[1]
+        return [(n, x) if x >= 0 else None for x in self._indices_of(arr, tolerance, normal, up, row_format).tolist()]
+
+    def _indices_of(self, arr: np.ndarray, tolerance: float, normal, up=None, row_format=None) -> np.ndarray:
         b, n, d = arr.shape
-        none = [None] * b
+        none = np.full(b, -1, dtype=np.int64)
         if n not in self.atlases or n > self.limits.max_points:
             return none
         try:
@@ -451,15 +473,18 @@ class ClassifyOps(ServiceBase):
             coords = np.where(fine[:, None, None], arr, 0.0) @ plane_basis(frame).T
             spread = coords.max(axis=1) - coords.min(axis=1)
             fine &= ~(spread[:, 2] > np.minimum(spread[:, 0], spread[:, 1]))
-        a, c = _pairs(n)
-        fine &= ~(q[:, a, :] == q[:, c, :]).all(axis=2).any(axis=1)  # coincident points
+        # every sign nonzero: this also excludes coincident points (p_i = p_j makes d_ijk exactly
+        # 0 for every k), which classify reports as an error
+        if b == 1 and tolerance == 0 and fine[0]:
+            code = _sure_code(q[0].tolist(), triples(n))
+            if code is not None:
+                return np.array([self.atlases[n].strat.index_of(code)], dtype=np.int64)
         s = orientation_signs(q)
         fine &= (s != 0).all(axis=1)
         if tolerance > 0:
             fine &= ~near_walls(q, tolerance).any(axis=1)
         index = self.atlases[n].indices_of(encode_many(s))
-        fine &= index >= 0
-        return [(n, int(x)) if f else None for f, x in zip(fine.tolist(), index.tolist())]
+        return np.where(fine & (index >= 0), index, -1)
 
     def classify_array(
         self, points, *, up: str | None = None, normal=None, row_format: str | None = None, strings: bool = False

@@ -178,3 +178,31 @@ def test_an_error_in_a_large_batch_is_the_route_s_problem(client, svc):
     assert fast_answer(_state(svc), body) is None
     r = client.post("/v1/classify", content=body, headers={"content-type": "application/json"})
     assert r.status_code == 422 and r.json()["detail"] == "configurations[5]: coincident points: p2 = p5"
+
+
+def _hard_configurations(rng) -> list[np.ndarray]:
+    """Configurations whose float determinants the filter cannot all decide, and easy ones."""
+    out = [rng.random((6, 2)) for _ in range(50)]
+    line = rng.random((6, 1))
+    out += [np.hstack([line, 0.5 * line + 0.25]) + rng.standard_normal((6, 2)) * 10.0**-e for e in range(8, 18)]
+    out += [np.array([[0.1, 0.1], [0.2, 0.2], [0.3, 0.30000000000000004], [1, 0], [0, 1], [0.7, 0.2]])]
+    out += [rng.integers(-3, 4, (6, 2)).astype(float) for _ in range(30)]  # exact walls, coincident points
+    out += [rng.random((6, 2)) * s for s in (1e-310, 1e-160, 1e150, 1e300, 1.7e308)]  # underflow, overflow
+    out += [rng.random((5, 2)) * np.array([[1e300, 1e-300]]), rng.random((4, 2))]
+    return out
+
+
+def test_one_configuration_takes_the_short_filter_with_the_exact_answer(svc):
+    """B = 1 takes a Python float filter; its index is the vectorised (exact) one, and -1 exactly
+    where a sign is 0 (a wall, coincident points) or n is not stored."""
+    from service.core.orientation import orientation_signs
+
+    configurations = _hard_configurations(np.random.default_rng(17))
+    for p in configurations:
+        one = svc.stratum_indices(p[None])
+        two = svc.stratum_indices(np.stack([p, p]))  # B = 2: numpy filter and exact path
+        assert one.tolist() == two[:1].tolist()
+        zero = (orientation_signs(p) == 0).any()
+        assert (one[0] == -1) == bool(zero or p.shape[0] not in svc.atlases)
+        if not zero:
+            assert svc.stratum_answer(p.shape[0], int(one[0]))["signs"] == svc.classify(p)["signs"]

@@ -9,6 +9,7 @@ import threading
 import time
 
 import httpx
+import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
@@ -20,7 +21,8 @@ SQUARE = [[0, 0], [4, 0], [4, 3], [0, 3], [2, 1]]
 
 
 class SlowService(Service):
-    """classify_keys (the batch route's op) loops slowly, calling checkpoint() as the ops do."""
+    """classify_keys (the batch op) loops slowly, calling checkpoint() as the ops do; no
+    configuration lies in a stored stratum at a glance (stratum_indices), so every batch runs it."""
 
     def __init__(self, *a, **k):
         super().__init__(*a, **k)
@@ -39,6 +41,9 @@ class SlowService(Service):
             raise
         self.finished.set()
         return []
+
+    def stratum_indices(self, configurations, *a, **k):
+        return np.full(len(configurations), -1)
 
 
 @pytest.fixture
@@ -258,7 +263,7 @@ def test_without_cors_a_preflight_is_not_answered_with_cors(client):
 
 @pytest.mark.parametrize(
     "broken, points",
-    [("classify", [*SQUARE[:3], None]), ("stratum_keys", SQUARE)],  # the route; the fast path
+    [("classify", [*SQUARE[:3], None]), ("stratum_indices", SQUARE)],  # the route; the fast path
 )
 def test_a_bug_is_a_500_naming_the_request_id(svc, caplog, broken, points):
     def bug(self, *a, **k):

@@ -6,7 +6,7 @@ Two ways in, one answer:
   routing, dependencies and body parsing (:class:`~service.api.middleware.FastPath` calls it):
   a body that is a plain JSON object of ``points`` (or ``configurations``) whose every
   coordinate is a finite number, parsed by pydantic's core into one (B, n, d) float array, and
-  classified vectorised (:meth:`~service.ops.ClassifyOps.stratum_keys`). Configurations lying
+  classified vectorised (:meth:`~service.ops.ClassifyOps.stratum_indices`). Configurations lying
   in a stored stratum are answered from JSON serialised once per stratum.
 - Everything else, every error included, takes the documented route :func:`classify` with the
   same body, so validation messages, 413/415/422 problems and the OpenAPI schema are those of
@@ -78,27 +78,37 @@ def classify(svc: ServiceDep, body: Annotated[ClassifyRequest, Body(openapi_exam
     return reply(ClassifyResult, svc.classify(body.points, body.tolerance, body.normal, noise=noise, **frame))
 
 
-# per service: (n, stratum index) -> the JSON of that stratum's classify answer, validated once
+# per service and n: stratum index -> the JSON of that stratum's classify answer, validated once
 _ANSWER_JSON: WeakKeyDictionary = WeakKeyDictionary()
 
 
-def _stratum_json(svc, cache: dict, key: tuple) -> bytes:
-    part = cache.get(key)
-    if part is None:
+def _stratum_parts(svc, n: int, indices: list[int]) -> list[bytes]:
+    """The JSON of the classify answers of stored strata ``indices`` of n."""
+    cache = _ANSWER_JSON.setdefault(svc, {}).setdefault(n, {})
+    parts = [cache.get(i) for i in indices]
+    if None in parts:
         adapter = _adapter(ClassifyResult)
-        part = cache[key] = adapter.dump_json(adapter.validate_python(svc.stratum_answer(*key)), by_alias=True)
-    return part
+        for j, i in enumerate(indices):
+            if parts[j] is None:
+                part = cache.get(i)
+                if part is None:
+                    part = cache[i] = adapter.dump_json(adapter.validate_python(svc.stratum_answer(n, i)), by_alias=True)
+                parts[j] = part
+    return parts
 
 
 def _batch_json(svc, keys: list) -> bytes:
     """The ClassifyBatch answer of :meth:`Service.classify_keys`, byte for byte what
     ``reply(ClassifyBatch, {"results": svc.classify_many(...)})`` gives, from cached parts."""
     adapter = _adapter(ClassifyResult)
-    cache = _ANSWER_JSON.setdefault(svc, {})
     parts = [
-        _stratum_json(svc, cache, key) if isinstance(key, tuple) else adapter.dump_json(adapter.validate_python(key), by_alias=True)
+        _stratum_parts(svc, key[0], [key[1]])[0] if isinstance(key, tuple) else adapter.dump_json(adapter.validate_python(key), by_alias=True)
         for key in keys
     ]
+    return _results(parts)
+
+
+def _results(parts: list[bytes]) -> bytes:
     return b'{"results":[' + b",".join(parts) + b"]}"
 
 
@@ -160,18 +170,16 @@ def fast_answer(state: Any, body: bytes) -> bytes | None:
     arr = arr.astype(np.float64, copy=False)
     args = (arr, frame.tolerance, frame.normal)
     kwargs = {"up": frame.up, "row_format": frame.row_format}
-    try:
-        if single or len(body) <= settings.inline_body_bytes:
-            keys = svc.stratum_keys(*args, **kwargs)
-            if None in keys:
-                return None
-        else:
-            keys = svc.classify_keys(*args, **kwargs)
+    index = svc.stratum_indices(*args, **kwargs)
+    if (index >= 0).all():
+        parts = _stratum_parts(svc, arr.shape[1], index.tolist())
+        return parts[0] if single else _results(parts)
+    if single or len(body) <= settings.inline_body_bytes:
+        return None
+    try:  # a large batch, off the event loop: the others one by one, as the route would
+        return _batch_json(svc, svc.classify_keys(*args, **kwargs))
     except ClothstrataError:
         return None
-    if single:
-        return _stratum_json(svc, _ANSWER_JSON.setdefault(svc, {}), keys[0])
-    return _batch_json(svc, keys)
 
 
 def _dims(row_format: str | None) -> tuple[int, ...]:
