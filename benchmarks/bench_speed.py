@@ -17,7 +17,7 @@ HTTP (a live uvicorn on a random loopback port, wrk when installed; else these r
       through pydantic's own JSON parser and np.asarray
   H4  server start to ready and RSS, vs a bare FastAPI app
 
-Usage: python benchmarks/bench_speed.py [--database-url PATH] [--seconds 1] [--rounds 5] [--skip-http | --http-only]
+Usage: python benchmarks/bench_speed.py [--database-url PATH] [--seconds 2] [--rounds 5] [--skip-http | --http-only]
 Bounded: about 2 minutes (a store is built first when PATH holds none, about 10 s more).
 """
 
@@ -388,7 +388,7 @@ def bench_http(db: str, seconds: float, batch: np.ndarray, verts: np.ndarray, co
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--database-url", default=None, help="an existing store (built here if missing)")
-    ap.add_argument("--seconds", type=float, default=1.0, help="wrk duration per HTTP row and round")
+    ap.add_argument("--seconds", type=float, default=2.0, help="wrk duration per HTTP row and round")
     ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds of the wrk rows")
     ap.add_argument("--skip-http", action="store_true")
     ap.add_argument("--http-only", action="store_true")
