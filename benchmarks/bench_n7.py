@@ -15,10 +15,12 @@ runs; run it under ``/usr/bin/time -v`` for the peak memory). Then, in one proce
    - moving one point of a random configuration along a segment crosses walls one at a time;
      consecutive strata along it must be stored neighbours through exactly that triple;
    - the S_7 orbit count by Burnside's lemma equals the stored S_n-state count;
-3. times classify, neighbours and shortest transitions (to a stratum and to a state) for
-   n = 6 and n = 7 side by side, and prints the ratios (target: n = 7 within 2x of n = 6);
-   ``--before GIT_REF`` also times shortest with graph.py as of GIT_REF, query by query in
-   the same process. ``--latency-only`` skips step 2.
+3. times classify, neighbours and shortest transitions (to a stratum, to an sn state, over
+   the cyclic states) for n = 6 and n = 7 side by side, and prints the ratios (target: n = 7
+   within 2x of n = 6);
+   (n = 6 and n = 7 queries interleaved); ``--before GIT_REF`` also times the shortest rows
+   with service/core as of GIT_REF, query by query in the same process. ``--latency-only``
+   skips step 2.
 """
 
 from __future__ import annotations
@@ -149,30 +151,42 @@ def burnside(a7) -> int:
     return fixed // factorial(7)
 
 
-def timed(f, args_list) -> float:
-    t0 = time.perf_counter()
-    for a in args_list:
-        f(*a)
-    return (time.perf_counter() - t0) / len(args_list) * 1e3
+def timed_pair(f, args6, args7) -> tuple[float, float]:
+    """ms per query of ``f`` on the n = 6 and the n = 7 arguments, interleaved query by query
+    (alternating which goes first) so that the shared machine's load hits both alike."""
+    t = [0.0, 0.0]
+    for q, pair in enumerate(zip(args6, args7)):
+        for k in ((0, 1) if q % 2 else (1, 0)):
+            t0 = time.perf_counter()
+            f(*pair[k])
+            t[k] += time.perf_counter() - t0
+    return t[0] / len(args6) * 1e3, t[1] / len(args7) * 1e3
 
 
 def before_atlas_class(ref: str):
-    """``Atlas`` as service/core/graph.py was at git ``ref``, loaded beside the current one
-    (same package, so it shares the other core modules) for a side-by-side timing."""
+    """``Atlas`` as service/core was at git ``ref`` (the whole package, so that graph.py gets
+    the search.py of its own time), imported as a separate package for a side-by-side timing."""
     import importlib.util
     import subprocess
+    import tarfile
     import tempfile
 
     root = Path(__file__).resolve().parents[1]
-    src = subprocess.run(["git", "-C", str(root), "show", f"{ref}:service/core/graph.py"],
-                         check=True, capture_output=True, text=True).stdout
-    path = Path(tempfile.mkdtemp()) / "graph_before.py"
-    path.write_text(src)
-    spec = importlib.util.spec_from_file_location("service.core._graph_before", path)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod
-    spec.loader.exec_module(mod)
-    return mod.Atlas
+    tmp = Path(tempfile.mkdtemp())
+    archive = subprocess.run(["git", "-C", str(root), "archive", ref, "service/core"], check=True, capture_output=True).stdout
+    import io
+
+    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+        tar.extractall(tmp, filter="data")
+    core = tmp / "service" / "core"
+    spec = importlib.util.spec_from_file_location("_core_before", core / "__init__.py", submodule_search_locations=[str(core)])
+    pkg = importlib.util.module_from_spec(spec)
+    sys.modules["_core_before"] = pkg
+    spec.loader.exec_module(pkg)
+    import importlib
+
+    mod = importlib.import_module("_core_before.graph")
+    return mod
 
 
 def timed_ab(svc, n, before, f, args_list) -> tuple[float, float]:
@@ -189,49 +203,58 @@ def timed_ab(svc, n, before, f, args_list) -> tuple[float, float]:
     return t[0] / len(args_list) * 1e3, t[1] / len(args_list) * 1e3
 
 
-def latency(svc, rng, queries: int, before_ref: str | None = None) -> None:
-    rows, before = [], {}
-    if before_ref:
-        cls = before_atlas_class(before_ref)
-        before = {n: cls(svc.atlas(n).strat) for n in (6, 7)}
-    for n in (6, 7):
-        a = svc.atlas(n)
-        pts = [rng.uniform(-1, 1, size=(n, 2)).tolist() for _ in range(queries)]
-        signs = [to_string(decode_many(a.codes[[i]], n)[0]) for i in rng.integers(0, a.n_strata, size=queries)]
-        pairs = [({"signs": s}, {"signs": to_string(decode_many(a.codes[[j]], n)[0])})
-                 for s, j in zip(signs, rng.integers(0, a.n_strata, size=queries))]
-        sn = a.state_labels("sn")
-        to_state = [({"signs": s}, {"state": to_string(decode_many(sn[[k]], n)[0]), "kind": "sn"})
-                    for s, k in zip(signs, rng.integers(0, sn.size, size=queries))]
-        # warm the per-n caches (internal mask, state indices) before timing
-        for atlas in (a, before.get(n, a)):
-            svc.atlases[n] = atlas
-            svc.classify(pts[0]), svc.neighbors(signs[0]), svc.shortest(*pairs[0]), svc.shortest(*to_state[0])
-        svc.atlases[n] = a
-        row = [n, timed(svc.classify, [(p,) for p in pts]), timed(svc.neighbors, [(s,) for s in signs])]
-        if before:
-            row += [*timed_ab(svc, n, before[n], svc.shortest, pairs), *timed_ab(svc, n, before[n], svc.shortest, to_state)]
-        else:
-            row += [timed(svc.shortest, pairs), timed(svc.shortest, to_state)]
-        rows.append(row)
-    if not before:
-        print(f"{'':>4}  {'classify':>10}  {'neighbours':>10}  {'shortest':>10}  {'to sn state':>11}   (ms per query)")
-        for n, *v in rows:
-            print(f"n={n:<2}  " + "  ".join(f"{x:>10.3f}" for x in v[:3]) + f"  {v[3]:>11.3f}")
-        r = [b / a for a, b in zip(rows[0][1:], rows[1][1:])]
-        print("n7/n6 " + "  ".join(f"{x:>9.2f}x" for x in r[:3]) + f"  {r[3]:>10.2f}x   (target <= 2x)")
+ROWS = ("classify", "neighbours", "shortest", "to an sn state", "over cyclic")
+
+
+def queries(svc, rng, n: int, count: int) -> dict:
+    a = svc.atlas(n)
+    name = lambda code: to_string(decode_many(np.asarray([code]), n)[0])  # noqa: E731
+    signs = [name(a.codes[i]) for i in rng.integers(0, a.n_strata, size=count)]
+    other = [name(a.codes[j]) for j in rng.integers(0, a.n_strata, size=count)]
+    sn = a.state_labels("sn")
+    return {
+        "classify": [(rng.uniform(-1, 1, size=(n, 2)).tolist(),) for _ in range(count)],
+        "neighbours": [(s,) for s in signs],
+        "shortest": [({"signs": s}, {"signs": d}) for s, d in zip(signs, other)],
+        "to an sn state": [({"signs": s}, {"state": name(sn[k]), "kind": "sn"})
+                           for s, k in zip(signs, rng.integers(0, sn.size, size=count))],
+        "over cyclic": [({"signs": s}, {"signs": d}, "cyclic") for s, d in zip(signs, other)],
+    }
+
+
+def latency(svc, rng, count: int, before_ref: str | None = None) -> None:
+    ops = {"classify": svc.classify, "neighbours": svc.neighbors, "shortest": svc.shortest,
+           "to an sn state": svc.shortest, "over cyclic": svc.shortest}
+    q = {n: queries(svc, rng, n, count) for n in (6, 7)}
+    t0 = time.perf_counter()
+    for n in (6, 7):  # warm the per-n caches (internal mask, state indices, quotient graphs)
+        for row in ROWS:
+            ops[row](*q[n][row][0])
+    print(f"first calls (caches: state indices, the n = 7 cyclic quotient graph): {time.perf_counter() - t0:.2f} s")
+    print(f"{'':<15} {'n = 6':>8} {'n = 7':>8} {'n7/n6':>7}   (ms per query, n = 6 and n = 7 interleaved; target <= 2x)")
+    for row in ROWS:
+        t6, t7 = timed_pair(ops[row], q[6][row], q[7][row])
+        print(f"{row:<15} {t6:8.3f} {t7:8.3f} {t7 / t6:6.2f}x")
+    if not before_ref:
         return
-    print(f"shortest: now against {before_ref} (ms per query, interleaved)")
-    print(f"{'':>4}  {'classify':>10}  {'neighbours':>10}  {'pair now':>10}  {'pair before':>11}  "
-          f"{'sn now':>10}  {'sn before':>10}")
-    for n, *v in rows:
-        print(f"n={n:<2}  " + "  ".join(f"{x:>10.3f}" for x in v[:3]) + f"  {v[3]:>11.3f}"
-              f"  {v[4]:>10.3f}  {v[5]:>10.3f}")
-    r = [b / a for a, b in zip(rows[0][1:], rows[1][1:])]
-    print("n7/n6 " + "  ".join(f"{x:>9.2f}x" for x in r[:3]) + f"  {r[3]:>10.2f}x  {r[4]:>9.2f}x"
-          f"  {r[5]:>9.2f}x   (target <= 2x)")
-    v = rows[1]
-    print(f"n = 7 now over {before_ref}: {v[4] / v[3]:.2f}x faster to a stratum, {v[6] / v[5]:.2f}x to an sn state")
+    mod = before_atlas_class(before_ref)
+    before = {n: mod.Atlas(svc.atlas(n).strat) for n in (6, 7)}
+    for atlas in before.values():
+        if hasattr(mod, "link_sub_atlases"):
+            mod.link_sub_atlases({atlas.n - 1: svc.atlas(atlas.n - 1), atlas.n: atlas})
+    print(f"now against service/core as of {before_ref} (ms per query, interleaved query by query)")
+    print(f"{'':<15} {'n=6 now':>8} {'before':>8} {'n=7 now':>8} {'before':>8} {'n7 now / n6 before':>19}")
+    for row in ROWS[2:]:
+        if row == "over cyclic" and count > 50:
+            args = {n: q[n][row][:50] for n in (6, 7)}  # the one-sided BFS of older refs: ~0.4 s a query
+        else:
+            args = {n: q[n][row] for n in (6, 7)}
+        for n in (6, 7):
+            svc.atlases[n], keep = before[n], svc.atlases[n]
+            ops[row](*args[n][0])  # warm the old atlas's caches
+            svc.atlases[n] = keep
+        (n6, b6), (n7, b7) = (timed_ab(svc, n, before[n], ops[row], args[n]) for n in (6, 7))
+        print(f"{row:<15} {n6:8.3f} {b6:8.3f} {n7:8.3f} {b7:8.3f} {n7 / b6:18.2f}x")
 
 
 def main(argv=None) -> int:
@@ -243,7 +266,7 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=7)
     p.add_argument("--latency-only", action="store_true", help="skip the checks of step 2")
     p.add_argument("--before", metavar="GIT_REF",
-                   help="also time shortest with service/core/graph.py as of GIT_REF, interleaved")
+                   help="also time the shortest rows with service/core as of GIT_REF, interleaved")
     a = p.parse_args(argv)
     if a.build:
         from service.store.build import build_store

@@ -39,20 +39,23 @@ from .errors import InvalidInput
 from .signs import n_triples, triple_index
 from .symmetry import all_permutations
 
-__all__ = ["SubsetBound", "excess_table", "restriction_index"]
+__all__ = ["SubsetBound", "excess_table", "restriction_index", "unpack"]
 
 #: the excess (in pairs of crossings) is stored in two bits: larger values are capped, which
 #: keeps the bound consistent (a minimum of two consistent bounds)
 _CAP = 3
-_UNPACK = ((np.arange(256, dtype=np.uint8)[:, None] >> np.array([0, 2, 4, 6], dtype=np.uint8)) & 3).astype(np.uint8)
 
 
-def _pack(rows: np.ndarray) -> np.ndarray:
-    """(m, K) values 0..3 -> (m, ceil(K / 4)) uint8, four entries a byte, lowest bits first."""
-    m, k = rows.shape
-    pad = np.zeros((m, -k % 4), dtype=np.uint8)
-    q = np.concatenate([rows.astype(np.uint8), pad], axis=1).reshape(m, -1, 4)
-    return q[..., 0] | (q[..., 1] << 2) | (q[..., 2] << 4) | (q[..., 3] << 6)
+def _put(packed: np.ndarray, s: np.ndarray, rows: np.ndarray) -> None:
+    """Store table rows ``s`` (distinct) in the layout of :func:`excess_table`."""
+    for j in range(4):
+        at = (s & 3) == j
+        packed[s[at] >> 2] |= rows[at] << (2 * j)
+
+
+def unpack(packed: np.ndarray, k: int) -> np.ndarray:
+    """The (K, K) table of :func:`excess_table`, one byte an entry (for tests and checks)."""
+    return ((packed[:, None, :] >> (2 * np.arange(4, dtype=np.uint8))[None, :, None]) & 3).reshape(-1, k)[:k]
 
 
 def _bfs(indptr: np.ndarray, nbr: np.ndarray, source: int, size: int) -> np.ndarray:
@@ -88,8 +91,9 @@ def _code_lookup(codes: np.ndarray, bits: int):
 
 
 def excess_table(sub) -> np.ndarray:
-    """(K, ceil(K / 4)) uint8: for strata x, y of the atlas ``sub``, min(3, (d(x, y) -
-    Hamming(x, y)) / 2) in two bits (entry y of row x at byte y // 4, bits 2 (y % 4)).
+    """(ceil(K / 4), K) uint8: for strata x, y of the atlas ``sub``, min(3, (d(x, y) -
+    Hamming(x, y)) / 2) in two bits, at byte [y // 4, x], bits 2 (y % 4) and up: one target's
+    column is one contiguous row, read with a fixed shift.
 
     One BFS per S_m orbit (``sub``'s ``sn`` states, m = sub.n); row g.r is row r relabelled:
     d(g.r, g.y) = d(r, y). Needs a stratification closed under relabelling and connected."""
@@ -109,10 +113,10 @@ def excess_table(sub) -> np.ndarray:
             raise InvalidInput(f"the {m}-point stratification is not connected")
         ham = np.bitwise_count(codes ^ codes[r]).astype(np.int32)
         rep_rows[i] = np.minimum((d - ham) // 2, _CAP)
-    packed = np.zeros((k, (k + 3) // 4), dtype=np.uint8)
+    packed = np.zeros(((k + 3) // 4, k), dtype=np.uint8)
     filled = np.zeros(k, dtype=bool)
     filled[reps] = True
-    packed[reps] = _pack(rep_rows)
+    _put(packed, reps, rep_rows)
     if filled.all():
         return packed
     # relabelling by g moves code bits and flips some: g.x = bits of x permuted, xor a mask,
@@ -141,7 +145,7 @@ def excess_table(sub) -> np.ndarray:
         s, which = np.unique(s[new], return_index=True)
         rows = np.empty((s.size, k), dtype=np.uint8)
         rows[:, p] = rep_rows[np.nonzero(new)[0][which]]
-        packed[s] = _pack(rows)
+        _put(packed, s, rows)
         filled[s] = True
         if filled.all():
             break
@@ -194,23 +198,51 @@ class SubsetBound:
 
     def heuristic(self, target: int):
         """h(v): the lower bound on the crossings from stratum v to stratum ``target``."""
-        n, k, rows, codes = self.n, self._k, self._rows, self._codes
-        cols = [_UNPACK[self.excess[int(y)]].reshape(-1)[:k].tobytes() for y in self.rows[target].tolist()]
+        return self._functions(target)[0]
+
+    def descent(self, target: int):
+        """(h, fits): the bound to ``target`` and ``fits(v, r)``, which says h(v) <= r and
+        reads the excess table only when the Hamming distance leaves it a say."""
+        return self._functions(target)
+
+    def _functions(self, target: int):
+        n, rows, codes = self.n, self._rows, self._codes
+        ys = self.rows[target].tolist()
+        cols = [self.excess[y >> 2].tobytes() for y in ys]  # 2 us: the packed columns as bytes
+        shifts = [2 * (y & 3) for y in ys]
         ct = codes[target]
         if n == 7:  # the served case, unrolled
             c0, c1, c2, c3, c4, c5, c6 = cols
+            s0, s1, s2, s3, s4, s5, s6 = shifts
 
-            def h(v: int) -> int:
+            def excess(v: int) -> int:
                 b = 7 * v
-                m = max(c0[rows[b]], c1[rows[b + 1]], c2[rows[b + 2]], c3[rows[b + 3]],
-                        c4[rows[b + 4]], c5[rows[b + 5]], c6[rows[b + 6]])
-                return (codes[v] ^ ct).bit_count() + 2 * m
+                return max(c0[rows[b]] >> s0 & 3, c1[rows[b + 1]] >> s1 & 3, c2[rows[b + 2]] >> s2 & 3,
+                           c3[rows[b + 3]] >> s3 & 3, c4[rows[b + 4]] >> s4 & 3, c5[rows[b + 5]] >> s5 & 3,
+                           c6[rows[b + 6]] >> s6 & 3)
 
-            return h
-        pairs = list(enumerate(cols))
+            def none(v: int) -> bool:
+                b = 7 * v
+                return not (c0[rows[b]] >> s0 & 3 or c1[rows[b + 1]] >> s1 & 3 or c2[rows[b + 2]] >> s2 & 3
+                            or c3[rows[b + 3]] >> s3 & 3 or c4[rows[b + 4]] >> s4 & 3
+                            or c5[rows[b + 5]] >> s5 & 3 or c6[rows[b + 6]] >> s6 & 3)
+        else:
+            pairs = list(enumerate(zip(cols, shifts)))
+
+            def excess(v: int) -> int:
+                b = n * v
+                return max(c[rows[b + d]] >> sh & 3 for d, (c, sh) in pairs)
+
+            def none(v: int) -> bool:
+                return excess(v) == 0
 
         def h(v: int) -> int:
-            b = n * v
-            return (codes[v] ^ ct).bit_count() + 2 * max(c[rows[b + d]] for d, c in pairs)
+            return (codes[v] ^ ct).bit_count() + 2 * excess(v)
 
-        return h
+        def fits(v: int, r: int) -> bool:
+            room = r - (codes[v] ^ ct).bit_count()
+            if room < 2:
+                return room >= 0 and none(v)
+            return room >= 2 * _CAP or 2 * excess(v) <= room
+
+        return h, fits

@@ -8,11 +8,12 @@ a target is a shortest one. With a :class:`~service.core.bounds.SubsetBound` att
 (:meth:`Search.use_subset_bound`, the served n = 7 atlas) a single target uses that stronger
 consistent bound instead.
 
-Each search first descends: a depth-first walk that only takes crossings lowering the bound by
-one (neighbours in ascending order), which reaches a target in exactly h(source) crossings when
-such a path exists; that path is shortest since h is a lower bound. Only when the descent fails
-does A* run. To a set of targets (a state's members) the descent aims at the members nearest in
-Hamming distance, whose bound is cheap; A* then uses the minimum over all members.
+Each search first deepens: a depth-first search within a budget, entering only nodes whose bound
+fits the budget left (neighbours in ascending order). The first budget is h(source): a path
+found then is a shortest one. To one stratum the budget grows by 2 (paths have the parity of the
+Hamming distance) twice more; then A* runs. To a set of targets (a state's members) one budget
+is tried, aimed at the members nearest in Hamming distance, whose bound is cheap; A* then uses
+the minimum over all members.
 """
 
 from __future__ import annotations
@@ -53,6 +54,8 @@ class Search:
 
     #: the subset bound used for single targets (None: the Hamming distance)
     _bound = None
+    #: bounds tried by iterative deepening before A* (to one target: h, h + 2, h + 4)
+    _deepenings = 3
 
     def use_subset_bound(self, sub) -> None:
         """Search single targets with :class:`~service.core.bounds.SubsetBound` built from the
@@ -94,26 +97,82 @@ class Search:
         source = int(source)
         if targets.size == 1:
             t = int(targets[0])
-            h = self._heuristic(targets) if self._bound is None else self._bound.heuristic(t)
-            near, h_near = {t}, h
-        else:
-            d = np.bitwise_count(self.codes[targets] ^ self.codes[source])
-            nearest = targets[d == d.min()]
-            near, h_near, h = set(nearest.tolist()), self._heuristic(nearest), None
-        steps, descended = self._descend(self._adj, source, near, h_near, edge_ok, blocked)
+            if self._bound is None:
+                h = self._heuristic(targets)
+                ct, codes = self._code_list[t], self._code_list
+                fits = lambda v, r: (codes[v] ^ ct).bit_count() <= r  # noqa: E731
+            else:
+                h, fits = self._bound.descent(t)
+            # iterative deepening: bounds h, h + 2, h + 4 (a path to one stratum has the parity
+            # of their Hamming distance), then A*
+            failed: dict[int, int] = {}
+            h0, expanded = h(source), 0
+            for bound in range(h0, h0 + 2 * self._deepenings, 2):
+                steps, expanded = self._deepen(self._adj, source, {t}, bound, fits, edge_ok, blocked, failed, expanded)
+                if steps is not None:
+                    return Path(steps, expanded)
+            return self._astar(source, targets, edge_ok, blocked, movable, h, expanded)
+        # a state's members: first a path of the least Hamming distance to the nearest ones
+        d = np.bitwise_count(self.codes[targets] ^ self.codes[source])
+        nearest = targets[d == d.min()]
+        h_near = self._heuristic(nearest)
+        steps, expanded = self._deepen(self._adj, source, set(nearest.tolist()), int(d.min()),
+                                       lambda v, r: h_near(v) <= r, edge_ok, blocked, {}, 0)
         if steps is not None:
-            return Path(steps, descended)
-        return self._astar(source, targets, edge_ok, blocked, movable, h, descended)
+            return Path(steps, expanded)
+        return self._astar(source, targets, edge_ok, blocked, movable, None, expanded)
 
     @staticmethod
-    def _descend(adj, source: int, near: set, h, edge_ok, blocked):
+    def _deepen(adj, source: int, near: set, bound: int, fits, edge_ok, blocked, failed: dict, expanded: int):
+        """(steps, expanded): a path of at most ``bound`` steps from ``source`` to ``near`` by
+        depth-first search, neighbours in adjacency order, or (None, expanded).
+
+        ``fits(v, r)`` says h(v) <= r for a consistent lower bound h: only nodes that can still
+        reach ``near`` in the remaining budget are entered. ``failed[v]`` is the largest budget
+        known to fall short from v (a true fact whatever the route to v, so it carries over
+        to the next, larger bound). When the bounds tried so far rise in steps of the parity
+        of the distance, the first path found is a shortest one."""
+        if source in near:
+            return [(source, -1)], expanded + 1
+        path = [(source, -1)]
+        rest = [bound]
+        todo = [iter(adj[source])]
+        expanded += 1
+        while todo:
+            r = rest[-1] - 1
+            for v, e in todo[-1]:
+                if v in blocked or (edge_ok is not None and not edge_ok[e]):
+                    continue
+                if v in near:
+                    path.append((v, e))
+                    return path, expanded
+                if r <= failed.get(v, 0) or not fits(v, r):  # a non-target needs r >= 1
+                    continue
+                path.append((v, e))
+                rest.append(r)
+                todo.append(iter(adj[v]))
+                expanded += 1
+                break
+            else:
+                u = path.pop()[0]
+                r = rest.pop()
+                todo.pop()
+                if failed.get(u, -1) < r:
+                    failed[u] = r
+        return None, expanded
+
+    @staticmethod
+    def _descend(adj, source: int, near: set, h, edge_ok, blocked, step=None):
         """(steps, expanded): a path of exactly h(source) steps to ``near`` through neighbours
         lowering h by one each (the first in adjacency order), or (None, expanded).
 
         h is a consistent lower bound, so such a path is a shortest one. A node is entered only
-        at depth h(source) - h(node), so one found to dead-end stays dead."""
+        at depth h(source) - h(node), so one found to dead-end stays dead. ``step(v, r)``, when
+        given, says h(v) == r more cheaply."""
         if source in near:
             return [(source, -1)], 1
+        if step is None:
+            step = lambda v, r: h(v) == r  # noqa: E731
         path = [(source, -1)]
         rest = [h(source)]
         todo = [iter(adj[source])]
@@ -129,7 +188,7 @@ class Search:
                         path.append((v, e))
                         return path, expanded
                     continue
-                if h(v) == r:
+                if step(v, r):
                     path.append((v, e))
                     rest.append(r)
                     todo.append(iter(adj[v]))
@@ -275,10 +334,11 @@ class Search:
             members = self.codes[self.members(kind, int(labels[target]))].tolist()
             if len(members) <= 64:
                 h = self._orbit_bound(kind, members)
-                steps, descended = self._descend(rows, source, {target}, h, None, blocked)
+                steps, expanded = self._deepen(rows, source, {target}, h(source), lambda v, r: h(v) <= r,
+                                               None, blocked, {}, 0)
                 if steps is not None:
-                    return Path(steps, descended)
-                return self._astar(source, targets, None, blocked, movable, h, descended, rows, "states")
+                    return Path(steps, expanded)
+                return self._astar(source, targets, None, blocked, movable, h, expanded, rows, "states")
         fwd, bwd = {source: (-1, -1)}, {target: (-1, -1)}
         ahead, behind = [source], [target]
         while ahead:

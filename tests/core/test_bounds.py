@@ -9,7 +9,7 @@ import networkx as nx
 import numpy as np
 import pytest
 
-from service.core.bounds import _UNPACK, SubsetBound, excess_table, restriction_index
+from service.core.bounds import SubsetBound, excess_table, restriction_index, unpack
 from service.core.errors import InvalidInput, NoPath
 from service.core.graph import Atlas, link_sub_atlases
 from service.core.signs import decode_many, encode_many, n_triples
@@ -37,7 +37,7 @@ def _graph(a: Atlas) -> nx.Graph:
 
 
 def _unpacked(a: Atlas) -> np.ndarray:
-    return _UNPACK[excess_table(a)].reshape(a.n_strata, -1)[:, : a.n_strata]
+    return unpack(excess_table(a), a.n_strata)
 
 
 @pytest.mark.parametrize("n", [4, 5])
@@ -150,7 +150,7 @@ def test_link_sub_atlases_attaches_bounds_above_the_threshold(atlases):
     assert all(x._bound is None for x in fresh.values())  # n <= 6: below the threshold
     link_sub_atlases(fresh, min_strata=100)
     assert fresh[4]._bound is None and isinstance(fresh[5]._bound, SubsetBound) and isinstance(fresh[6]._bound, SubsetBound)
-    assert fresh[6]._bound.nbytes == 11904 * 6 * 2 + 264 * 66
+    assert fresh[6]._bound.nbytes == 11904 * 6 * 2 + 66 * 264
 
 
 def test_restriction_index_refuses_a_wrong_sub_atlas(atlases):
@@ -231,3 +231,22 @@ def test_a_walled_in_target_state_reports_what_the_source_reaches(atlases, kind)
         a.shortest_state_path(kind, s, t, avoid=ring)
     assert exc.value.reason == "unreachable"
     assert exc.value.reachable == len(nx.node_connected_component(g, s)) > 1
+
+
+@pytest.mark.parametrize("deepenings", [1, 2, 3])
+def test_deepening_then_astar_matches_bfs(atlases, bounded6, deepenings):
+    """Paths longer than the last budget tried come from A*; every split gives BFS lengths."""
+    g = _graph(bounded6)
+    rng = np.random.default_rng(23)
+    for base in (atlases[6], bounded6):
+        a = Atlas.__new__(Atlas)
+        a.__dict__.update(base.__dict__)
+        a._deepenings = deepenings
+        h = (lambda t: a._bound.heuristic(t)) if a._bound else (lambda t: lambda v: int(np.bitwise_count(a.codes[v] ^ a.codes[t])))
+        beyond = 0
+        for u, v in rng.integers(0, a.n_strata, size=(150, 2)).tolist():
+            path = a.shortest_path(u, [v])
+            assert path.length == nx.shortest_path_length(g, u, v)
+            _check_walk(a, path, u, {v})
+            beyond += path.length >= h(v)(u) + 2 * deepenings
+        assert beyond > 0 or deepenings > 1  # with one budget, A* finds some of the paths
