@@ -9,6 +9,8 @@ For each store and worker count, interleaved (n6, n7, n6, n7, ...), it starts
 - *first ready*: process start to the first ``GET /readyz`` answering 200 (polled every 50 ms);
 - *all ready*: process start to the last worker's ``store loaded`` log line (each worker loads
   the store in its lifespan before it accepts connections, so with W workers W lines are due);
+- the CPU seconds (user + system) each worker used until then: on a busy machine the wall
+  times above stretch, this does not (with W <= cores idle workers, ready ~ the CPU time);
 - the resident memory (VmRSS) and the proportional set size (Pss, shared pages split between
   the processes sharing them) of each worker, idle, 1 s after all are ready.
 
@@ -67,6 +69,16 @@ def _status(pid: int, key: str) -> float:
     return float("nan")
 
 
+def _cpu_s(pid: int) -> float:
+    """User + system CPU seconds of a process so far (from /proc/PID/stat)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except OSError:
+        return float("nan")
+
+
 def _children(pid: int) -> list[int]:
     try:
         with open(f"/proc/{pid}/task/{pid}/children") as f:
@@ -116,6 +128,7 @@ def run_once(url: str, workers: int, timeout: float) -> dict:
             raise SystemExit(f"not ready after {timeout} s ({len(loaded)} of {workers} workers loaded)")
         time.sleep(1.0)
         pids = [proc.pid] if workers == 1 else [c for c in _children(proc.pid) if _status(c, "VmRSS") > 100]
+        cpu = [_cpu_s(p) for p in pids]
         rss = [_status(p, "VmRSS") for p in pids]
         pss = [_status(p, "Pss") for p in pids]
         supervisor = _status(proc.pid, "VmRSS") if workers > 1 else None
@@ -128,7 +141,8 @@ def run_once(url: str, workers: int, timeout: float) -> dict:
                 os.kill(c, signal.SIGKILL)
             proc.kill()
             proc.wait()
-    return {"first_ready_s": first, "all_ready_s": max(loaded), "worker_rss_mb": rss, "worker_pss_mb": pss,
+    return {"first_ready_s": first, "all_ready_s": max(loaded), "worker_cpu_s": cpu, "worker_rss_mb": rss,
+            "worker_pss_mb": pss,
             "supervisor_rss_mb": supervisor}
 
 
@@ -148,20 +162,22 @@ def main(argv=None) -> int:
                 r = run_once(url, w, args.timeout)
                 runs.setdefault((name, w), []).append(r)
                 print(f"  {name} workers={w}: first ready {r['first_ready_s']:.2f} s, all ready "
-                      f"{r['all_ready_s']:.2f} s, RSS {', '.join(f'{x:.0f}' for x in r['worker_rss_mb'])} MB, "
+                      f"{r['all_ready_s']:.2f} s, CPU {', '.join(f'{x:.2f}' for x in r['worker_cpu_s'])} s, "
+                      f"RSS {', '.join(f'{x:.0f}' for x in r['worker_rss_mb'])} MB, "
                       f"PSS {', '.join(f'{x:.0f}' for x in r['worker_pss_mb'])} MB", flush=True)
     med = lambda rs, k: statistics.median(x[k] for x in rs)  # noqa: E731
     medmax = lambda rs, k: statistics.median(max(x[k]) for x in rs)  # noqa: E731
-    print(f"\n{'store':<6}{'workers':>8}{'first ready s':>15}{'all ready s':>13}{'RSS/worker MB':>15}"
-          f"{'PSS/worker MB':>15}")
+    print(f"\n{'store':<6}{'workers':>8}{'first ready s':>15}{'all ready s':>13}{'CPU/worker s':>14}"
+          f"{'RSS/worker MB':>15}{'PSS/worker MB':>15}")
     for w in args.workers:
         for name in ("n6", "n7"):
             rs = runs[(name, w)]
             print(f"{name:<6}{w:>8}{med(rs, 'first_ready_s'):>15.2f}{med(rs, 'all_ready_s'):>13.2f}"
-                  f"{medmax(rs, 'worker_rss_mb'):>15.0f}{medmax(rs, 'worker_pss_mb'):>15.0f}")
+                  f"{medmax(rs, 'worker_cpu_s'):>14.2f}{medmax(rs, 'worker_rss_mb'):>15.0f}{medmax(rs, 'worker_pss_mb'):>15.0f}")
         a, b = runs[("n6", w)], runs[("n7", w)]
         print(f"{'n7/n6':<6}{w:>8}{med(b, 'first_ready_s') / med(a, 'first_ready_s'):>14.2f}x"
               f"{med(b, 'all_ready_s') / med(a, 'all_ready_s'):>12.2f}x"
+              f"{medmax(b, 'worker_cpu_s') / medmax(a, 'worker_cpu_s'):>13.2f}x"
               f"{medmax(b, 'worker_rss_mb') / medmax(a, 'worker_rss_mb'):>14.2f}x"
               f"{medmax(b, 'worker_pss_mb') / medmax(a, 'worker_pss_mb'):>14.2f}x")
     print("targets (issue 11, n <= 7): all ready <= 10 s, RSS <= 1500 MB per worker")

@@ -106,19 +106,24 @@ def _csr(edge_a, edge_b, size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]
         ea, eb, eid = ea[order], eb[order], order
     else:
         eid = np.arange(E)
+    if size < 2**31:  # int32 indices: half the memory traffic of the gathers and scatters below
+        ea, eb = ea.astype(np.int32), eb.astype(np.int32)
     n_low = np.bincount(eb, minlength=size)  # edges reaching s from below
     n_high = np.bincount(ea, minlength=size)
-    indptr = np.concatenate([[0], np.cumsum(n_low + n_high)]).astype(np.int64)
+    indptr = np.zeros(size + 1, dtype=np.int64)
+    np.cumsum(n_low + n_high, out=indptr[1:])
     nbr = np.empty(2 * E, dtype=np.int32)
     edge = np.empty(2 * E, dtype=np.int32)
+    # edge k of the sorted order lands at indptr[s] + (its rank among the edges of s), and the
+    # rank is k minus the first sorted position of s: one gather of a per-stratum offset
     by_b = np.argsort(eb, kind="stable")
-    b_sorted = eb[by_b]
-    start_b = np.concatenate([[0], np.cumsum(n_low)])[:-1]
-    rank_b = np.arange(E) - start_b[b_sorted]
-    slot = indptr[b_sorted] + rank_b
+    first_b = np.zeros(size, dtype=np.int64)
+    np.cumsum(n_low[:-1], out=first_b[1:])
+    slot = (indptr[:-1] - first_b)[eb[by_b]] + np.arange(E)
     nbr[slot], edge[slot] = ea[by_b], eid[by_b]
-    start_a = np.concatenate([[0], np.cumsum(n_high)])[:-1]
-    slot = indptr[ea] + n_low[ea] + (np.arange(E) - start_a[ea])
+    first_a = np.zeros(size, dtype=np.int64)
+    np.cumsum(n_high[:-1], out=first_a[1:])
+    slot = (indptr[:-1] + n_low - first_a)[ea] + np.arange(E)
     nbr[slot], edge[slot] = eb, eid
     return indptr, nbr, edge
 
