@@ -274,13 +274,15 @@ def run_checks(ck: Checker, rng, n_plans: int) -> None:
     for i in range(n_plans):
         X = rng.uniform(-1, 1, size=(N, 2))
         Y = rng.uniform(-1, 1, size=(N, 2))
+        movable = None if i % 4 != 3 else [1, 3, 5, 7]
+        if movable:  # a target the movable points can reach: the others stay where they are
+            Y[[1, 3, 5]] = X[[1, 3, 5]]
         if i % 3 == 2:
             kind = kinds[i % len(kinds)]
             label = ck.http.post("/v1/classify", json={"points": Y.tolist()}).json()["states"][kind]
             target, what = {"state": label, "kind": kind}, f"{kind} state"
         else:
             target, what = {"signs": sstr(orientation_signs(Y))}, "stratum"
-        movable = None if i % 4 != 3 else [1, 3, 5, 7]
         body = {"points": X.tolist(), "target": target}
         if movable:
             body["movable"] = movable
