@@ -206,3 +206,16 @@ def test_one_configuration_takes_the_short_filter_with_the_exact_answer(svc):
         assert (one[0] == -1) == bool(zero or p.shape[0] not in svc.atlases)
         if not zero:
             assert svc.stratum_answer(p.shape[0], int(one[0]))["signs"] == svc.classify(p)["signs"]
+
+
+def test_the_answer_cache_is_bounded(svc, monkeypatch):
+    import service.api.routers.classify as route
+
+    monkeypatch.setattr(route, "_ANSWER_JSON_MAX", 3)
+    monkeypatch.setattr(route, "_ANSWER_JSON", route.WeakKeyDictionary())
+    indices = [0, 1, 2, 3, 4, 1]
+    parts = route._stratum_parts(svc, 5, indices)
+    assert sorted(route._ANSWER_JSON[svc][5]) == [0, 1, 2]
+    assert parts == [reply(ClassifyResult, svc.stratum_answer(5, i)).body for i in indices]
+    assert route._results([]) == b'{"results":[]}' and route._results([b"1"]) == b'{"results":[1]}'
+    assert route._results([b"1", b"2"]) == b'{"results":[1,2]}'

@@ -80,6 +80,8 @@ def classify(svc: ServiceDep, body: Annotated[ClassifyRequest, Body(openapi_exam
 
 # per service and n: stratum index -> the JSON of that stratum's classify answer, validated once
 _ANSWER_JSON: WeakKeyDictionary = WeakKeyDictionary()
+#: strata kept per n (about 1.5 kB each): all of n <= 6; for n = 7 (1.2 M strata) the most asked
+_ANSWER_JSON_MAX = 1 << 15
 
 
 def _stratum_parts(svc, n: int, indices: list[int]) -> list[bytes]:
@@ -92,7 +94,9 @@ def _stratum_parts(svc, n: int, indices: list[int]) -> list[bytes]:
             if parts[j] is None:
                 part = cache.get(i)
                 if part is None:
-                    part = cache[i] = adapter.dump_json(adapter.validate_python(svc.stratum_answer(n, i)), by_alias=True)
+                    part = adapter.dump_json(adapter.validate_python(svc.stratum_answer(n, i)), by_alias=True)
+                    if len(cache) < _ANSWER_JSON_MAX:
+                        cache[i] = part
                 parts[j] = part
     return parts
 
@@ -109,7 +113,13 @@ def _batch_json(svc, keys: list) -> bytes:
 
 
 def _results(parts: list[bytes]) -> bytes:
-    return b'{"results":[' + b",".join(parts) + b"]}"
+    """``{"results":[...]}`` of the parts, copied once (an answer of 1000 is about 1.4 MB)."""
+    if not parts:
+        return b'{"results":[]}'
+    parts = list(parts)
+    parts[0] = b'{"results":[' + parts[0]
+    parts[-1] = parts[-1] + b"]}"
+    return b",".join(parts)
 
 
 def _batch_reply(svc, keys: list) -> Response:
