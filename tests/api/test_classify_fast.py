@@ -219,3 +219,13 @@ def test_the_answer_cache_is_bounded(svc, monkeypatch):
     assert parts == [reply(ClassifyResult, svc.stratum_answer(5, i)).body for i in indices]
     assert route._results([]) == b'{"results":[]}' and route._results([b"1"]) == b'{"results":[1]}'
     assert route._results([b"1", b"2"]) == b'{"results":[1,2]}'
+
+
+def test_the_fast_path_is_behind_the_api_key_and_cors(svc):
+    app = create_app(Settings(api_keys=["k1"], cors_origins=["https://lab.example"]), service=svc)
+    with TestClient(app) as c:
+        r = c.post("/v1/classify", json={"points": HEX})
+        assert r.status_code == 401 and r.headers["content-type"] == "application/problem+json"
+        r = c.post("/v1/classify", json={"points": HEX}, headers={"x-api-key": "k1", "origin": "https://lab.example"})
+        assert r.status_code == 200 and r.content == reply(ClassifyResult, svc.classify(HEX)).body
+        assert r.headers["access-control-allow-origin"] == "https://lab.example"
