@@ -353,12 +353,22 @@ def bench_http(db: str, seconds: float, batch: np.ndarray, verts: np.ndarray, co
                 got[key].append(run())
             array_rate.append(1 / best(lambda: svc.classify_array(batch)))
         body = json.dumps({"vertices": verts.tolist(), "corners": corners, "kind": "sn"}).encode()
+        flat_body = json.dumps({"vertices": verts.ravel().tolist(), "dim": 3, "corners": corners, "kind": "sn"}).encode()
         flat = json.dumps(verts.ravel().tolist()).encode()
-        with httpx.Client(base_url=srv.base, timeout=60) as c:
-            assert c.post("/v1/mesh/distribution", content=body, headers={"content-type": "application/json"}).status_code == 200
-            mesh = best(lambda: c.post("/v1/mesh/distribution", content=body, headers={"content-type": "application/json"}), 3)
         adapter = TypeAdapter(list[float])
-        parse = best(lambda: np.asarray(adapter.validate_json(flat)).reshape(-1, 3), 3)
+        with httpx.Client(base_url=srv.base, timeout=60) as c:
+            def post(b):
+                return c.post("/v1/mesh/distribution", content=b, headers={"content-type": "application/json"})
+
+            assert post(body).status_code == 200 and post(flat_body).json() == post(body).json()
+            mesh_rows = {"nested": lambda: post(body), "flat": lambda: post(flat_body),
+                         "parse": lambda: np.asarray(adapter.validate_json(flat)).reshape(-1, 3)}
+            mesh_t: dict[str, list[float]] = {k: [] for k in mesh_rows}
+            for _ in range(rounds):  # interleaved, as the wrk rows
+                for key, run in mesh_rows.items():
+                    mesh_t[key].append(best(run, 1))
+        mesh, mesh_flat, parse = (_median(mesh_t[k]) for k in ("nested", "flat", "parse"))
+        mesh_ratio = [m / p for m, p in zip(mesh_t["nested"], mesh_t["parse"])]
         rss = srv.rss
         ready = srv.ready_s
     finally:
@@ -379,8 +389,9 @@ def bench_http(db: str, seconds: float, batch: np.ndarray, verts: np.ndarray, co
     print(f"    POST /v1/classify, 1000 configs     {med['many']:8.1f} batches/s (goal >= 100; rounds "
           f"{_spread(got['many'], False)}; in-process classify_array: {_median(array_rate):.0f}/s, "
           f"HTTP is {_median(many_array):.1%} of it)")
-    print(f"    POST /v1/mesh/distribution, {len(verts) // 1000}k v  {mesh * 1e3:8.0f} ms   (goal <= 200 ms; the same floats as a "
-          f"flat list[float] through pydantic + np.asarray: {parse * 1e3:.0f} ms)")
+    print(f"    POST /v1/mesh/distribution, {len(verts) // 1000}k v  {mesh * 1e3:8.0f} ms   (goal <= 200 ms; rows [[x,y,z],...]; "
+          f"a flat list with dim: {mesh_flat * 1e3:.0f} ms; the same floats as a flat list[float] through pydantic + "
+          f"np.asarray: {parse * 1e3:.0f} ms, rows are {_median(mesh_ratio):.1f}x it, rounds {min(mesh_ratio):.1f}-{max(mesh_ratio):.1f}x)")
     print(f"    server start to ready               {ready:8.2f} s, RSS {rss:.0f} MiB   (bare app: {bare.ready_s:.2f} s, "
           f"{bare.rss:.0f} MiB)")
 

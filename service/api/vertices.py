@@ -28,6 +28,7 @@ _NUMBER_OR_WS = b"0123456789+-.eE" + _WS
 _BRACKETS_AS_SPACES = bytes.maketrans(b"[]", b"  ")
 _FLOATS = TypeAdapter(list[FiniteFloat])
 _SKIP = frozenset(_WS)
+_TRAILING = frozenset(_WS + b",")
 
 
 def _skip_ws(body: bytes, i: int) -> int:
@@ -54,14 +55,13 @@ def split_vertices(body: bytes) -> tuple[bytes, np.ndarray] | None:
     stops = [s for s in (body.find(b'"', start), body.find(b"}", start)) if s >= 0]
     if not stops:
         return None
-    seg = body[start : min(stops)].rstrip(_WS + b",")
-    if not seg.endswith(b"]"):
+    end = min(stops)
+    while end > start and body[end - 1] in _TRAILING:  # white space and the comma after the array
+        end -= 1
+    if body[end - 1 : end] != b"]" or body.find(_KEY, end) >= 0:  # the key twice (the array holds no quote)
         return None
     nested = body[_skip_ws(body, start + 1) : _skip_ws(body, start + 1) + 1] == b"["
-    end = start + len(seg)
-    if body.find(_KEY, end) >= 0:  # the key twice (the array itself holds no quote)
-        return None
-    values = _rows(seg) if nested else _flat(seg)
+    values = _rows(body, start, end) if nested else _flat(body[start:end])
     if values is None:
         return None
     return body[:start] + b"[]" + body[end:], values
@@ -77,10 +77,13 @@ def _flat(seg: bytes) -> np.ndarray | None:
     return np.array(values, dtype=np.float64) if values else None  # [] is no flat list: parse it whole
 
 
-def _rows(seg: bytes) -> np.ndarray | None:
-    """(N, d) from ``[[..], ..]`` text, or None unless it is exactly N rows of d numbers."""
+def _rows(body: bytes, start: int, end: int) -> np.ndarray | None:
+    """(N, d) from the ``[[..], ..]`` text ``body[start:end]``, or None unless it is exactly N rows
+    of d numbers. Whole-body passes (no 13 MB slice of the array first)."""
     # the structure: brackets and commas, in the one order N rows of d numbers have
-    struct = seg.translate(None, _NUMBER_OR_WS)
+    full = body.translate(None, _NUMBER_OR_WS)
+    before, after = len(body[:start].translate(None, _NUMBER_OR_WS)), len(body[end:].translate(None, _NUMBER_OR_WS))
+    struct = full[before : len(full) - after]
     n = struct.count(b"[") - 1
     first = struct[1 : struct.find(b"]") + 1]
     d = first.count(b",") + 1
@@ -90,14 +93,16 @@ def _rows(seg: bytes) -> np.ndarray | None:
         return None
     # no number outside a row: "[[", "],[" and "]]" touch once the white space is gone (most
     # writers put none or one space there: then no copy is needed)
-    if not (seg.startswith(b"[[") and seg.endswith(b"]]") and (seg.count(b"], [") == n - 1 or seg.count(b"],[") == n - 1)):
-        compact = seg.translate(None, _WS)
+    tight = body[start : start + 2] == b"[[" and body[end - 2 : end] == b"]]"
+    if not (tight and (body.count(b"], [", start, end) == n - 1 or body.count(b"],[", start, end) == n - 1)):
+        compact = body[start:end].translate(None, _WS)
         if not (compact.startswith(b"[[") and compact.endswith(b"]]") and compact.count(b"],[") == n - 1):
             return None
     # each slot between two commas (or a bracket and a comma) holds exactly one JSON number:
     # the rows read as one flat list with the brackets turned into spaces
+    spaced = memoryview(body.translate(_BRACKETS_AS_SPACES))[start + 1 : end - 1]
     try:
-        values = _FLOATS.validate_json(b"[" + seg.translate(_BRACKETS_AS_SPACES) + b"]")
+        values = _FLOATS.validate_json(b"".join((b"[", spaced, b"]")))
     except ValidationError:
         return None
     if len(values) != n * d:

@@ -193,15 +193,17 @@ def vertex_signs(points: np.ndarray, corners, atol: float = 0.0) -> VertexSigns:
     b = cp[[j for _, j in CORNER_PAIRS]]
     span = column_span(p) if p.size else np.zeros(2)
     bound = float(np.hypot(span[0], span[1])) * (1 + 1e-9)
-    s = np.empty((6, q.shape[0]), dtype=np.int8)
-    near = np.empty((6, q.shape[0]), dtype=bool)
+    s = np.empty((q.shape[0], 6), dtype=np.int8)
+    near_v = np.empty(q.shape[0], dtype=bool)
     qx, qy = np.ascontiguousarray(q[:, 0]), np.ascontiguousarray(q[:, 1])
     ax, ay, bx, by = a[:, :1], a[:, 1:], b[:, :1], b[:, 1:]
     for lo in range(0, q.shape[0], _VERTEX_BLOCK):  # (6, block) temporaries stay in cache
         hi = lo + _VERTEX_BLOCK
-        s[:, lo:hi], near[:, lo:hi] = orient(ax, ay, bx, by, qx[None, lo:hi], qy[None, lo:hi], atol, bound)
-    near_v = near.any(axis=0) | corner_near
-    return VertexSigns(c, corner_signs, corner_near, others.astype(np.int64), np.ascontiguousarray(s.T), near_v, atol, bound)
+        sb, nb = orient(ax, ay, bx, by, qx[None, lo:hi], qy[None, lo:hi], atol, bound)
+        s[lo:hi] = sb.T
+        near_v[lo:hi] = nb.any(axis=0)
+    near_v |= corner_near
+    return VertexSigns(c, corner_signs, corner_near, others.astype(np.int64), s, near_v, atol, bound)
 
 
 def mesh_signs(points: np.ndarray, corners) -> tuple[np.ndarray, np.ndarray]:
