@@ -83,13 +83,16 @@ class Search:
         targets = np.asarray(targets if isinstance(targets, np.ndarray) else list(targets), dtype=np.int64)
         if targets.ndim != 1 or not (np.diff(targets) > 0).all():  # members() come sorted
             targets = np.unique(targets)
-        avoid = None if avoid is None else np.asarray(list(avoid), dtype=np.int64)
         # the avoided strata as a set and a mask of the targets: no array of every stratum per
-        # query (1.2 M at n = 7)
-        blocked = set() if avoid is None else set(avoid.tolist())
-        hit = np.zeros(targets.size, dtype=bool) if avoid is None else np.isin(targets, avoid)
+        # query (1.2 M at n = 7), and no mask at all when nothing is avoided
+        blocked = set() if avoid is None else set(int(x) for x in avoid)
+        if blocked:
+            hit = np.isin(targets, np.fromiter(blocked, dtype=np.int64, count=len(blocked)))
+        else:
+            hit = np.zeros(min(targets.size, 1), dtype=bool)
         self._check_ends(int(source) in blocked, targets, hit, "stratum", "strata")
-        targets = targets[~hit]
+        if blocked:
+            targets = targets[~hit]
         edge_ok = None
         if movable is not None:
             edge_ok = self._movable(movable)[1]
@@ -334,6 +337,7 @@ class Search:
             members = self.codes[self.members(kind, int(labels[target]))].tolist()
             if len(members) <= 64:
                 h = self._orbit_bound(kind, members)
+                # one budget, then A* (more budgets, in steps of one, measured slower at n = 7)
                 steps, expanded = self._deepen(rows, source, {target}, h(source), lambda v, r: h(v) <= r,
                                                None, blocked, {}, 0)
                 if steps is not None:

@@ -125,6 +125,11 @@ class ServiceBase:
         """(atlas, index) of a ``+``/``-`` string; InvalidSigns, NotRealisable or NotStored."""
         s = from_string(signs)
         n = n_from_length(s.size)
+        atlas = self.atlases.get(n)
+        if atlas is not None:  # a stored stratum has a witness: no relation to check
+            index = atlas.strat.index_of(encode(s))
+            if index >= 0:
+                return atlas, index
         violation = find_violation(s) if n <= 12 else None
         if violation is not None:
             raise NotRealisable(

@@ -9,7 +9,7 @@ import numpy as np
 from ..core.errors import (
     InvalidInput,
 )
-from ..core.graph import Atlas, NotAStratum, Path
+from ..core.graph import Atlas, NotAStratum, Path, alignment
 from .base import NotStored, ServiceBase
 
 __all__ = ["TransitionOps"]
@@ -135,40 +135,43 @@ class TransitionOps(ServiceBase):
                 raise InvalidInput(f"avoid_states[{i}]: {exc}") from None
         return sorted(out)
 
-    def _crossing(self, atlas: Atlas, edge: int, mov) -> dict:
-        triple = atlas.edge_triple(edge)
-        return {
-            "triple": [p + 1 for p in triple],
-            "alignment": atlas.edge_alignment(edge),
-            "movers": [p + 1 for p in triple if mov is None or p in mov],
-            "witness": np.asarray(atlas.strat.edge_witness[edge]).tolist(),
-        }
+    def _crossings(self, atlas: Atlas, edges: list[int], mov) -> list[dict]:
+        """The ``crossed`` bodies of a path's edges, their witnesses gathered in one step (at
+        n = 7 each is a relabelled orbit representative)."""
+        if not edges:
+            return []
+        idx = np.asarray(edges, dtype=np.int64)
+        witnesses = np.asarray(atlas.strat.edge_witness[idx]).tolist()
+        triples = atlas._edge_points[idx].tolist()
+        middles = np.asarray(atlas.strat.edge_middle)[idx].tolist()
+        return [
+            {
+                "triple": [p + 1 for p in t],
+                "alignment": alignment(tuple(t), m),
+                "movers": [p + 1 for p in t if mov is None or p in mov],
+                "witness": w,
+            }
+            for t, m, w in zip(triples, middles, witnesses)
+        ]
 
     def _strata_path(self, atlas: Atlas, path: Path, mov) -> dict:
-        steps = []
-        for (prev, _), (node, edge) in zip([(-1, -1)] + path.steps[:-1], path.steps):
-            crossed = None
-            if edge >= 0:
-                crossed = self._crossing(atlas, edge, mov)
-                crossed["from"] = self._signs(atlas.codes[prev], atlas.n)
-                crossed["to"] = self._signs(atlas.codes[node], atlas.n)
-            steps.append({"signs": self._signs(atlas.codes[node], atlas.n), "crossed": crossed})
+        names = [self._signs(atlas.codes[node], atlas.n) for node, _ in path.steps]
+        crossed = self._crossings(atlas, [e for _, e in path.steps[1:]], mov)
+        steps = [{"signs": names[0], "crossed": None}]
+        for k, c in enumerate(crossed, 1):
+            c["from"], c["to"] = names[k - 1], names[k]
+            steps.append({"signs": names[k], "crossed": c})
         return {"path": steps}
 
     def _state_path(self, atlas: Atlas, kind: str, path: Path, mov) -> dict:
         labels, of = atlas.state_labels(kind), atlas.state_of(kind)
-        steps = []
-        prev = None
-        for node, edge in path.steps:
-            crossed = None
-            if edge >= 0:
-                a, b = int(atlas.strat.edge_a[edge]), int(atlas.strat.edge_b[edge])
-                if of[a] != prev:
-                    a, b = b, a
-                crossed = self._crossing(atlas, edge, mov)
-                crossed["from"] = self._signs(atlas.codes[a], atlas.n)
-                crossed["to"] = self._signs(atlas.codes[b], atlas.n)
-            steps.append({"signs": self._signs(labels[node], atlas.n), "crossed": crossed})
-            prev = node
+        crossed = self._crossings(atlas, [e for _, e in path.steps[1:]], mov)
+        steps = [{"signs": self._signs(labels[path.steps[0][0]], atlas.n), "crossed": None}]
+        for (prev, _), (node, edge), c in zip(path.steps, path.steps[1:], crossed):
+            a, b = int(atlas.strat.edge_a[edge]), int(atlas.strat.edge_b[edge])
+            if of[a] != prev:
+                a, b = b, a
+            c["from"] = self._signs(atlas.codes[a], atlas.n)
+            c["to"] = self._signs(atlas.codes[b], atlas.n)
+            steps.append({"signs": self._signs(labels[node], atlas.n), "crossed": c})
         return {"path": steps}
-
