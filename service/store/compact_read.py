@@ -38,10 +38,11 @@ class CompactReads:
                 text("SELECT witness FROM wall_witnesses WHERE n = :n ORDER BY wall"), {"n": n}
             ).all()
         try:
-            codes = arrays["codes"].astype(np.int64)
+            # int64 already (codes, state labels): read-only views of the stored bytes, no copy
+            codes = arrays["codes"].astype(np.int64, copy=False)
             perm = arrays["witness_perm"]
             edge_a = arrays["edge_a"].astype(np.int64)
-            states = {k.split(":", 1)[1]: v.astype(np.int64) for k, v in arrays.items() if k.startswith("state:")}
+            states = {k.split(":", 1)[1]: v.astype(np.int64, copy=False) for k, v in arrays.items() if k.startswith("state:")}
             strat = Stratification(
                 n=n,
                 mode=info["parameters"]["mode"],
