@@ -113,14 +113,6 @@ def orientation_signs(points) -> np.ndarray:
     return out.reshape(p.shape[:-2] + (out.shape[1],))
 
 
-@lru_cache(maxsize=None)
-def _columns(n: int) -> np.ndarray:
-    """(6, C(n,3)): for each triple (i, j, k), the columns of ax, ay, bx, by, cx, cy in a row of
-    2n coordinates (one configuration, flattened)."""
-    i, j, k = _index_arrays(n)
-    return np.stack([2 * i, 2 * i + 1, 2 * j, 2 * j + 1, 2 * k, 2 * k + 1])
-
-
 def _float_signs(flat: np.ndarray) -> np.ndarray:
     """(m, C(n,3)) signs of (m, n, 2) finite floats, block by block: the float filter in place in
     preallocated buffers, then the exact path on the block's undecided triples (gathered while
@@ -133,10 +125,10 @@ def _float_signs(flat: np.ndarray) -> np.ndarray:
     rows = max(1, _BLOCK // t)
     size = min(m, rows) * t
     buf = np.empty((6, size))
+    coords = np.empty((6, size)) if n > 3 else None  # ax, ay, bx, by, cx, cy of the block's triples
     sure_buf = np.empty(size, dtype=bool)
     ok_buf = np.empty(size, dtype=bool)
     rows2 = flat.reshape(m, 2 * n)
-    cols = _columns(n)
     x, y = flat[..., 0], flat[..., 1]
     pending: list = []
     with np.errstate(over="ignore", invalid="ignore", under="ignore"):
@@ -153,11 +145,13 @@ def _float_signs(flat: np.ndarray) -> np.ndarray:
                 np.subtract(y[lo:hi, 1:2], y[lo:hi, 2:3], out=vy)
             else:
                 xb, yb = x[lo:hi], y[lo:hi]
-                cx, cy = xb[:, k], yb[:, k]
-                np.subtract(xb[:, i], cx, out=ux)
-                np.subtract(yb[:, i], cy, out=uy)
-                np.subtract(xb[:, j], cx, out=vx)
-                np.subtract(yb[:, j], cy, out=vy)
+                ax, ay, bx, by, cx, cy = (c[:r].reshape(hi - lo, t) for c in coords)
+                for src, cols_, dst in ((xb, i, ax), (yb, i, ay), (xb, j, bx), (yb, j, by), (xb, k, cx), (yb, k, cy)):
+                    np.take(src, cols_, axis=1, out=dst)
+                np.subtract(ax, cx, out=ux)
+                np.subtract(ay, cy, out=uy)
+                np.subtract(bx, cx, out=vx)
+                np.subtract(by, cy, out=vy)
             np.multiply(ux, vy, out=left)
             np.multiply(uy, vx, out=right)
             det = np.subtract(left, right, out=ux)
@@ -166,7 +160,7 @@ def _float_signs(flat: np.ndarray) -> np.ndarray:
             np.abs(left, out=left)
             np.abs(right, out=right)
             detsum = np.add(left, right, out=left)
-            np.greater(detsum, _TINY, out=ok)  # no underflow: the hint exact_block takes
+            np.greater(detsum, _TINY, out=ok)  # no underflow
             np.abs(det, out=vy)
             np.multiply(detsum, CCW_ERRBOUND_A, out=right)
             # sure: |det| > bound, without underflow; an overflow (inf or NaN) is never sure
@@ -178,10 +172,12 @@ def _float_signs(flat: np.ndarray) -> np.ndarray:
             if n == 3:
                 six = np.ascontiguousarray(rows2[lo:hi][idx].T)
             else:
-                conf, tri = np.divmod(idx, t)
-                six = rows2[lo:hi][conf[None, :], cols[:, tri]]
+                six = coords[:, :r][:, idx] if idx.size < r else coords[:, :r].copy()
             where = idx + lo * t
-            out_flat[where] = exact_block(six, ok.reshape(-1)[idx], pending, where)
+            # the hint: the filter ran without underflow and without overflow (then the filter on
+            # scaled values would fail again)
+            hint = ok.reshape(-1)[idx] & np.isfinite(detsum.reshape(-1)[idx])
+            out_flat[where] = exact_block(six, hint, pending, where)
         finish_pending(pending, out_flat)
     return out
 
