@@ -321,6 +321,17 @@ class Atlas(Search):
         order, starts = self._members_index(kind)
         return order[starts[s] : starts[s + 1]].astype(np.int64)
 
+    def member_codes(self, kind: str, label: int) -> np.ndarray:
+        """The codes of :meth:`members`, in its order: a slice of a per-kind array of the codes
+        grouped by state (cached; a state's ~5000 members at n = 7 are one contiguous read
+        instead of a gather over 1.2 M codes)."""
+        s = self.state_index(kind, label)
+        order, starts = self._members_index(kind)
+        cache = self.__dict__.setdefault("_member_codes_cache", {})
+        if kind not in cache:
+            cache[kind] = self.codes[order]
+        return cache[kind][starts[s] : starts[s + 1]]
+
     def _members_index(self, kind: str) -> tuple[np.ndarray, np.ndarray]:
         """(strata grouped by state, ascending within each; group starts), cached per kind:
         one stable sort instead of a scan of every stratum per query (1.2 M at n = 7)."""

@@ -71,18 +71,21 @@ class Search:
         *,
         movable=None,
         avoid=None,
+        codes=None,
     ) -> Path:
         """A shortest sequence of wall crossings from stratum ``source`` to any of ``targets``.
 
         ``movable``: 0-based points allowed to move; every crossing's triple must contain one
-        (None: all). ``avoid``: stratum indices the path may not visit. Raises :class:`NoPath`.
+        (None: all). ``avoid``: stratum indices the path may not visit. ``codes``: the codes of
+        ``targets`` (ascending indices) when the caller has them, e.g. from
+        :meth:`member_codes`. Raises :class:`NoPath`.
 
         (Avoiding every internal stratum is never useful: a wall crossing out of a stratum in
         convex position always puts the middle point of the wall inside the hull of the others.)
         """
         targets = np.asarray(targets if isinstance(targets, np.ndarray) else list(targets), dtype=np.int64)
         if targets.ndim != 1 or not (np.diff(targets) > 0).all():  # members() come sorted
-            targets = np.unique(targets)
+            targets, codes = np.unique(targets), None
         # the avoided strata as a set and a mask of the targets: no array of every stratum per
         # query (1.2 M at n = 7), and no mask at all when nothing is avoided
         blocked = set() if avoid is None else set(int(x) for x in avoid)
@@ -93,6 +96,7 @@ class Search:
         self._check_ends(int(source) in blocked, targets, hit, "stratum", "strata")
         if blocked:
             targets = targets[~hit]
+            codes = None if codes is None else codes[~hit]
         edge_ok = None
         if movable is not None:
             edge_ok = self._movable(movable)[1]
@@ -116,14 +120,16 @@ class Search:
                     return Path(steps, expanded)
             return self._astar(source, targets, edge_ok, blocked, movable, h, expanded)
         # a state's members: first a path of the least Hamming distance to the nearest ones
-        d = np.bitwise_count(self.codes[targets] ^ self.codes[source])
-        nearest = targets[d == d.min()]
-        h_near = self._heuristic(nearest)
+        tcodes = self.codes[targets] if codes is None else np.asarray(codes, dtype=np.int64)
+        d = np.bitwise_count(tcodes ^ self._code_list[source])
+        near = d == d.min()
+        nearest = targets[near]
+        h_near = self._heuristic(nearest, tcodes[near])
         steps, expanded = self._deepen(self._adj, source, set(nearest.tolist()), int(d.min()),
                                        lambda v, r: h_near(v) <= r, edge_ok, blocked, {}, 0)
         if steps is not None:
             return Path(steps, expanded)
-        return self._astar(source, targets, edge_ok, blocked, movable, None, expanded)
+        return self._astar(source, targets, edge_ok, blocked, movable, self._heuristic(targets, tcodes), expanded)
 
     @staticmethod
     def _deepen(adj, source: int, near: set, bound: int, fits, edge_ok, blocked, failed: dict, expanded: int):
@@ -239,9 +245,9 @@ class Search:
                 0,
             )
 
-    def _heuristic(self, targets: np.ndarray):
+    def _heuristic(self, targets: np.ndarray, tcodes: np.ndarray | None = None):
         codes = self._code_list
-        tcodes = self.codes[targets]
+        tcodes = self.codes[targets] if tcodes is None else tcodes
         if tcodes.size == 1:
             t = int(tcodes[0])
             return lambda v: (codes[v] ^ t).bit_count()

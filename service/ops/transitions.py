@@ -64,15 +64,16 @@ class TransitionOps(ServiceBase):
                 raise InvalidInput(f"unknown state kind {tkind!r} for n={n}; kinds: {', '.join(atlas.strat.states)}")
             tgt_state = (tkind, self._code_for(target["state"], n, "the target state"))
             targets = atlas.members(tkind, tgt_state[1])
+            tcodes = atlas.member_codes(tkind, tgt_state[1])
         else:
             tatlas, tgt = self._endpoint(target, "target")
             if tatlas.n != n:
                 raise InvalidInput(f"source and target have different n ({n} and {tatlas.n})")
-            targets = np.asarray([tgt])
+            targets, tcodes = np.asarray([tgt]), None
         avoid_idx = self._avoided(atlas, kind, avoid or [], avoid_states or [])
         opts = dict(movable=mov, avoid=avoid_idx)
         if kind is None:
-            path = atlas.shortest_path(src, targets, **opts)
+            path = atlas.shortest_path(src, targets, codes=tcodes, **opts)
             body = self._strata_path(atlas, path, mov)
         else:
             of = atlas.state_of(kind)

@@ -250,3 +250,19 @@ def test_deepening_then_astar_matches_bfs(atlases, bounded6, deepenings):
             _check_walk(a, path, u, {v})
             beyond += path.length >= h(v)(u) + 2 * deepenings
         assert beyond > 0 or deepenings > 1  # with one budget, A* finds some of the paths
+
+
+def test_member_codes_and_the_codes_argument(atlases):
+    a = atlases[6]
+    rng = np.random.default_rng(29)
+    for kind in ("sn", "sigma"):
+        labels = a.state_labels(kind)
+        for label in labels[rng.integers(0, labels.size, 6)].tolist():
+            members = a.members(kind, label)
+            assert a.member_codes(kind, label).tolist() == a.codes[members].tolist()
+            u = int(rng.integers(a.n_strata))
+            avoid = members[::3].tolist()
+            for kw in ({}, {"avoid": avoid}):
+                want = a.shortest_path(u, members, **kw)
+                got = a.shortest_path(u, members, codes=a.member_codes(kind, label), **kw)
+                assert got.steps == want.steps
