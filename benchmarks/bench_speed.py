@@ -99,9 +99,11 @@ def oracle(P: np.ndarray) -> np.ndarray:
 def bench_exact() -> None:
     n = 10**6
     P = near_collinear(n)
-    print(f"\nE1. exact orientation of {n:,} near-collinear triples (best of 3)")
-    tf = best(lambda: float_signs(P))
-    te = best(lambda: orientation_signs(P))
+    print(f"\nE1. exact orientation of {n:,} near-collinear triples (best of 5, the two interleaved)")
+    tf = te = float("inf")
+    for _ in range(5):  # interleaved: a burst of load on the shared machine hits both
+        tf = min(tf, best(lambda: float_signs(P), 1))
+        te = min(te, best(lambda: orientation_signs(P), 1))
     ours = orientation_signs(P)[:, 0]
     wrong_float = int((float_signs(P) != ours).sum())
     sample = np.random.default_rng(0).choice(n, 20_000, replace=False)
