@@ -238,7 +238,17 @@ def latency(svc, rng, count: int, before_ref: str | None = None) -> None:
     if not before_ref:
         return
     mod = before_atlas_class(before_ref)
-    before = {n: mod.Atlas(svc.atlas(n).strat) for n in (6, 7)}
+    cls = mod.Atlas
+    if not hasattr(cls, "member_codes"):  # older atlases: the ops' newer calls, answered the old way
+
+        class cls(mod.Atlas):  # noqa: N801
+            def shortest_path(self, source, targets, *, codes=None, **kw):
+                return super().shortest_path(source, targets, **kw)
+
+            def member_codes(self, kind, label):
+                return self.codes[self.members(kind, label)]
+
+    before = {n: cls(svc.atlas(n).strat) for n in (6, 7)}
     for atlas in before.values():
         if hasattr(mod, "link_sub_atlases"):
             mod.link_sub_atlases({atlas.n - 1: svc.atlas(atlas.n - 1), atlas.n: atlas})
