@@ -21,7 +21,6 @@ import socket
 
 import uvicorn
 
-from .app import create_app
 from .logs import log_config
 from .settings import Settings
 
@@ -71,6 +70,8 @@ def _raise_open_files_limit() -> None:
 
 def app_from_environment():
     """The app of one worker process of a multi-worker server (uvicorn ``factory``)."""
+    from .app import create_app
+
     raw = os.environ.get(SETTINGS_ENV)
     return create_app(Settings.model_validate_json(raw) if raw else Settings())
 
@@ -104,6 +105,8 @@ def run(settings: Settings | None = None, sock: socket.socket | None = None, **o
         backlog=2048,
     )
     if settings.workers == 1:
+        from .app import create_app  # not before: the supervisor of several workers never builds an app
+
         config = uvicorn.Config(create_app(settings), **common)
         config.header_timeout = settings.header_timeout
         server = uvicorn.Server(config)

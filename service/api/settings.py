@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import math
 import os
-from typing import Annotated, Literal
+from typing import TYPE_CHECKING, Annotated, Literal
 
 from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
-from ..ops import Limits
+if TYPE_CHECKING:  # imported in limits(): the settings are read before the ops are needed
+    from ..ops import Limits
 
 __all__ = ["Settings", "default_workers"]
 
@@ -92,6 +93,8 @@ class Settings(BaseSettings):
         return value
 
     def limits(self) -> Limits:
+        from ..ops import Limits
+
         return Limits(
             max_points=self.max_points,
             max_configurations=self.max_configurations,

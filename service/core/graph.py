@@ -30,8 +30,8 @@ from dataclasses import dataclass
 from functools import cached_property
 from itertools import combinations
 from math import comb
+from typing import TYPE_CHECKING
 
-import networkx as nx
 import numpy as np
 
 from .errors import InvalidInput, NoPath, NotAStratum
@@ -40,6 +40,9 @@ from .signs import decode, n_triples, to_string, triple_index, triples
 from .search import Path, Search
 from .search import _Rows as _CsrRows  # CSR rows as Python ints (also the quotient graphs')
 from .states import state_graph
+
+if TYPE_CHECKING:  # networkx (0.3-0.5 s to import) only when a state graph is built
+    import networkx as nx
 
 __all__ = [
     "Atlas",
@@ -357,6 +360,8 @@ class Atlas(Search):
         return cache[kind]
 
     def _build_state_graph(self, kind: str) -> nx.Graph:
+        import networkx as nx
+
         nodes, sizes, edges = state_graph(self._labels(kind), self.strat.edge_a, self.strat.edge_b)
         g = nx.Graph(n=self.n, kind=kind)
         for code, size in zip(nodes.tolist(), sizes.tolist()):
