@@ -51,6 +51,8 @@ class Settings(BaseSettings):
     max_vertices: int = Field(default=200_000, ge=5, description="vertices per mesh request, all meshes together")
     max_meshes: int = Field(default=64, ge=1, description="meshes per distance request")
     max_consistent: int = Field(default=1_000, ge=1, description="consistent strata listed per classification")
+    max_samples: int = Field(default=100_000, ge=1, description="noise samples per classification (noise.samples)")
+    max_frames: int = Field(default=100_000, ge=1, description="frames per trajectory (/v1/trajectories/label)")
     max_signs: int = Field(
         default=4_000_000, ge=1_000, description="orientation signs per request: the sum of C(n,3) over its configurations"
     )
@@ -101,6 +103,8 @@ class Settings(BaseSettings):
             max_vertices=self.max_vertices,
             max_meshes=self.max_meshes,
             max_consistent=self.max_consistent,
+            max_samples=self.max_samples,
+            max_frames=self.max_frames,
             max_signs=self.max_signs,
             max_label_work=self.max_label_work,
             max_body_bytes=self.max_body_bytes,

@@ -162,3 +162,24 @@ def test_settings_from_environment(monkeypatch, svc):
     with TestClient(app) as c:
         r = c.post("/v1/classify", json={"points": [[0, 0], [1, 0], [0, 1], [1, 1], [2, 3], [5, 1]]})
         assert r.status_code == 413 and r.json()["detail"] == "a configuration has at most 5 points; got 6"
+
+
+def test_sample_and_frame_limits_from_environment(monkeypatch, svc):
+    monkeypatch.setenv("CLOTHSTRATA_MAX_SAMPLES", "50")
+    monkeypatch.setenv("CLOTHSTRATA_MAX_FRAMES", "3")
+    settings = Settings()
+    assert (settings.max_samples, settings.max_frames) == (50, 3)
+    from service.ops import Service
+
+    app = create_app(settings, service=Service({n: a.strat for n, a in svc.atlases.items()}, limits=settings.limits()))
+    points = [[0, 0], [4, 0], [4.5, 3], [0.5, 3.2], [2, 1]]
+    with TestClient(app) as c:
+        limits = c.get("/v1/meta").json()["limits"]
+        assert (limits["max_samples"], limits["max_frames"]) == (50, 3)
+        ok = c.post("/v1/classify", json={"points": points, "noise": {"sigma": 0.01, "samples": 50, "seed": 1}})
+        assert ok.status_code == 200 and ok.json()["probabilities"]["samples"] == 50
+        r = c.post("/v1/classify", json={"points": points, "noise": {"sigma": 0.01, "samples": 51, "seed": 1}})
+        assert r.status_code == 413 and r.json()["detail"] == "noise.samples is at most 50; got 51"
+        assert c.post("/v1/trajectories/label", json={"frames": [points] * 3}).status_code == 200
+        r = c.post("/v1/trajectories/label", json={"frames": [points] * 4})
+        assert r.status_code == 413 and r.json()["detail"] == "a trajectory has at most 3 frames; got 4"
