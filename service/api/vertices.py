@@ -2,11 +2,12 @@
 
 A 200k-vertex body holds 200k inner lists: building them (and the 600k floats) as Python objects
 and then an array costs several times what the numbers alone do. :func:`split_vertices` finds the
-``"vertices"`` array in the raw bytes and reads it as one flat list of strict finite floats with
-pydantic's core (the same element type and messages as :data:`~service.api.schemas.mesh.MeshVertices`),
-after checking, with a few byte-level passes at C speed, that the text is exactly a JSON array of
-rows of one length (2, 3 or 4) holding one number per slot. The rest of the body, with ``[]`` in
-place of the vertices, is then validated by the model as usual.
+``"vertices"`` array in the raw bytes and checks, with a few byte-level passes at C speed, that
+the text is exactly a JSON array of rows of one length (2, 3 or 4) holding one number per slot;
+then pydantic-core's JSON parser reads the numbers as one flat list into numpy, keeping them only
+when all are finite (what :data:`~service.api.schemas.mesh.MeshVertices` accepts; a flat
+``vertices`` list is validated as that type). The rest of the body, with ``[]`` in place of the
+vertices, is then validated by the model as usual.
 
 It is only a shortcut: whenever anything is unusual (the key written twice or escaped, rows of
 different lengths, a string, ``null``, ``true``, a missing comma, ...) it returns None and the route
@@ -17,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 from pydantic import TypeAdapter, ValidationError
+from pydantic_core import from_json
 
 from .schemas.mesh import FiniteFloat
 
@@ -100,11 +102,16 @@ def _rows(body: bytes, start: int, end: int) -> np.ndarray | None:
             return None
     # each slot between two commas (or a bracket and a comma) holds exactly one JSON number:
     # the rows read as one flat list with the brackets turned into spaces
+    # (the structure left only number characters between them, so JSON's own parser suffices:
+    # each value is an int or a float; finite floats are what FiniteFloat would accept)
     spaced = memoryview(body.translate(_BRACKETS_AS_SPACES))[start + 1 : end - 1]
     try:
-        values = _FLOATS.validate_json(b"".join((b"[", spaced, b"]")))
-    except ValidationError:
+        values = from_json(b"".join((b"[", spaced, b"]")), allow_inf_nan=False)
+        if len(values) != n * d:
+            return None
+        out = np.array(values, dtype=np.float64)
+    except (ValueError, OverflowError):  # not JSON numbers; an integer beyond the float range
         return None
-    if len(values) != n * d:
+    if not np.isfinite(out).all():  # 1e400 and the like: FiniteFloat's error, from the whole parse
         return None
-    return np.array(values, dtype=np.float64).reshape(n, d)
+    return out.reshape(n, d)

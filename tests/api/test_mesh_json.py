@@ -110,6 +110,9 @@ def test_shortcut_steps_aside(text):
         '{"vertices": [0, 0, 1, 0, 1, 1, 0, 1, 0.5], "dim": 2, "corners": [0,1,2,3]}',
         '{"vertices": [0, 0, 1, 0, 1, 1, 0, 1, 0.5, 0.2], "dim": 2, "corners": [0,1,2,3]}',
         '{"kind": "vertices", "vertices": [[1, 2], [3, 4]], "corners": [0,1,2,3]}',
+        '{"vertices": [[1, 12345678901234567890123], [3, -0]], "corners": [0,1,2,3]}',  # big, but a float
+        '{"vertices": [[1, 1' + "9" * 400 + '], [3, 4]], "corners": [0,1,2,3]}',   # beyond the float range
+        '{"vertices": [[1, 2e308], [3, 4]], "corners": [0,1,2,3]}',
         '{"kind": "x\\"vertices\\"", "vertices": [[1, 2], [3, 4]], "corners": [0,1,2,3]}',
     ],
 )
