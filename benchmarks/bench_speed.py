@@ -412,6 +412,8 @@ PHASES = textwrap.dedent(
     """
     import gc, json, sys, time
     t0 = time.perf_counter()
+    import fastapi, pydantic, uvicorn  # what the bare app imports too
+    tb = time.perf_counter()
     import service.api.server, service.api.app  # what a worker imports before it opens the store
     t1 = time.perf_counter()
     from service.api.app import create_app
@@ -437,7 +439,7 @@ PHASES = textwrap.dedent(
     create_app(Settings(database_url=db), svc)
     t8 = time.perf_counter()
     lazy = ("matplotlib", "trimesh", "networkx", "pandas", "pyarrow", "dask", "scipy", "PIL")
-    print(json.dumps({"imports": t1 - t0, "open": t2 - t1, "quick_check": t3 - t2, "check": t4 - t3, "load": t5 - t4,
+    print(json.dumps({"imports": t1 - t0, "bare_imports": tb - t0, "open": t2 - t1, "quick_check": t3 - t2, "check": t4 - t3, "load": t5 - t4,
                       "atlases": t6 - t5, "gc": t7 - t6, "app": t8 - t7, "loaded": [m for m in lazy if m in sys.modules]}))
     """
 )
@@ -503,6 +505,7 @@ def bench_start(db: str, rounds: int = 3) -> None:
     ready: dict[str, list[float]] = {k: [] for k in cmds}
     rss: dict[str, list[float]] = {k: [] for k in cmds}
     first = None
+    phases = []
     try:
         for r in range(rounds + 1):
             for key, cmd in cmds.items():
@@ -515,11 +518,12 @@ def bench_start(db: str, rounds: int = 3) -> None:
                         first = _first_calls(srv.base)
                 finally:
                     srv.stop()
-        out = subprocess.run([sys.executable, "-c", PHASES, db], cwd=ROOT, env=env, capture_output=True, text=True,
-                             timeout=120)
-        if out.returncode:
-            raise SystemExit(f"phases failed: {out.stderr[-2000:]}")
-        ph = json.loads(out.stdout.strip().splitlines()[-1])
+            if r:  # the phases once per round too, in a fresh process
+                out = subprocess.run([sys.executable, "-c", PHASES, db], cwd=ROOT, env=env, capture_output=True,
+                                     text=True, timeout=120)
+                if out.returncode:
+                    raise SystemExit(f"phases failed: {out.stderr[-2000:]}")
+                phases.append(json.loads(out.stdout.strip().splitlines()[-1]))
     finally:
         shutil.rmtree(cache, ignore_errors=True)
     warm = {k: v[1:] for k, v in ready.items()}
@@ -535,11 +539,15 @@ def bench_start(db: str, rounds: int = 3) -> None:
           "ready when the first worker is)")
     print(f"    first start, compiling every .pyc   {ready['ours'][0]:8.2f} s   (bare app: {ready['bare'][0]:.2f} s; "
           f"clothstrata serve: {ready['serve'][0]:.2f} s)")
+    ph = {k: _median([p[k] for p in phases]) for k in phases[0] if k != "loaded"}
     store = ph["open"] + ph["quick_check"] + ph["check"]
-    print(f"    where it goes (one process, .pyc cached): imports {ph['imports']:.2f} s; store open {ph['open']:.2f} s, "
+    total = sum(v for k, v in ph.items() if k != "bare_imports")
+    print(f"    where it goes (in a fresh process, .pyc cached, median of {len(phases)}; sum {total:.2f} s): imports "
+          f"{ph['imports']:.2f} s (of which fastapi, uvicorn, pydantic, as the bare app: {ph['bare_imports']:.2f} s); "
+          f"store open (and the store's imports) {ph['open']:.2f} s, "
           f"quick_check {ph['quick_check']:.2f} s, counts + sha256 {max(ph['check'] - ph['quick_check'], 0):.2f} s "
           f"(open + verify {store:.2f} s); load {ph['load']:.2f} s; atlases {ph['atlases']:.2f} s; gc freeze {ph['gc']:.2f} s; "
-          f"app build {ph['app']:.3f} s; lazily imported libraries loaded at ready: {', '.join(ph['loaded']) or 'none'}")
+          f"app build {ph['app']:.3f} s; lazily imported libraries loaded at ready: {', '.join(phases[-1]['loaded']) or 'none'}")
     for name, (a, b) in (first or {}).items():
         print(f"    first call {name}: {a * 1e3:.0f} ms (the second: {b * 1e3:.0f} ms)")
 
