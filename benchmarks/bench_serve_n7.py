@@ -87,6 +87,19 @@ def _children(pid: int) -> list[int]:
         return []
 
 
+def stop(proc: subprocess.Popen) -> None:
+    """Stop a server started here: SIGINT (a clean shutdown), then SIGKILL to it and its
+    workers after 15 s."""
+    proc.send_signal(signal.SIGINT)
+    try:
+        proc.wait(timeout=15)
+    except subprocess.TimeoutExpired:
+        for c in _children(proc.pid):
+            os.kill(c, signal.SIGKILL)
+        proc.kill()
+        proc.wait()
+
+
 def _ready(port: int) -> bool:
     try:
         with urllib.request.urlopen(f"http://127.0.0.1:{port}/readyz", timeout=2) as r:
@@ -133,14 +146,7 @@ def run_once(url: str, workers: int, timeout: float) -> dict:
         pss = [_status(p, "Pss") for p in pids]
         supervisor = _status(proc.pid, "VmRSS") if workers > 1 else None
     finally:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            for c in _children(proc.pid):
-                os.kill(c, signal.SIGKILL)
-            proc.kill()
-            proc.wait()
+        stop(proc)
     return {"first_ready_s": first, "all_ready_s": max(loaded), "worker_cpu_s": cpu, "worker_rss_mb": rss,
             "worker_pss_mb": pss,
             "supervisor_rss_mb": supervisor}

@@ -28,7 +28,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import signal
 import statistics
 import subprocess
 import sys
@@ -44,7 +43,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 import httpx  # noqa: E402
 
-from bench_serve_n7 import _children, _command, _free_port, _ready  # noqa: E402
+from bench_serve_n7 import _command, _free_port, _ready, stop  # noqa: E402
 from service.core.orientation import integer_signs, orientation_signs  # noqa: E402
 from service.core.planverify import verify_plan  # noqa: E402
 from service.core.signs import triples  # noqa: E402
@@ -374,13 +373,7 @@ def main(argv=None) -> int:
         run_checks(ck, np.random.default_rng(args.seed), args.plans)
     finally:
         if proc is not None:
-            proc.send_signal(signal.SIGINT)
-            try:
-                proc.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                for c in _children(proc.pid):
-                    os.kill(c, signal.SIGKILL)
-                proc.kill()
+            stop(proc)
     print(f"\n{len(ck.rows) - ck.failed} of {len(ck.rows)} checks passed")
     if args.out:
         Path(args.out).write_text(json.dumps(ck.rows, indent=1))
