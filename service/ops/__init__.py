@@ -12,6 +12,7 @@ bodies, and raises the core's exceptions (``service.core.errors``, ``service.cor
 """
 
 from .base import Limits, NotStored, PayloadTooLarge, describe_kind
+from .batch import BatchOps
 from .classify import ClassifyOps
 from .mesh import MeshOps
 from .meta import MetaOps
@@ -25,7 +26,7 @@ from .transitions import TransitionOps
 __all__ = ["Service", "Limits", "NotStored", "PayloadTooLarge", "describe_kind"]
 
 
-class Service(StrataOps, ClassifyOps, TransitionOps, StateOps, PictureOps, MeshOps, MetaOps, PlanOps, TrajectoryOps):
+class Service(StrataOps, ClassifyOps, BatchOps, TransitionOps, StateOps, PictureOps, MeshOps, MetaOps, PlanOps, TrajectoryOps):
     """Every query over a set of stratifications (one per n), loaded once.
 
     A thin facade: each concern lives in its own module of :mod:`service.ops` as a mixin over

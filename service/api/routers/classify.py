@@ -6,7 +6,7 @@ Two ways in, one answer:
   routing, dependencies and body parsing (:class:`~service.api.middleware.FastPath` calls it):
   a body that is a plain JSON object of ``points`` (or ``configurations``) whose every
   coordinate is a finite number, parsed by pydantic's core into one (B, n, d) float array, and
-  classified vectorised (:meth:`~service.ops.ClassifyOps.stratum_indices`). Configurations lying
+  classified vectorised (:meth:`~service.ops.batch.BatchOps.stratum_indices`). Configurations lying
   in a stored stratum are answered from JSON serialised once per stratum.
 - Everything else, every error included, takes the documented route :func:`classify` with the
   same body, so validation messages, 413/415/422 problems and the OpenAPI schema are those of
@@ -144,7 +144,7 @@ def fast_answer(state: Any, body: bytes) -> bytes | None:
     (numpy would read a boolean as a number; no field of this body is a boolean).
     A single configuration, and a body of at most ``inline_body_bytes`` (served on the event
     loop), are answered only when every configuration lies in a stored stratum; a larger batch
-    (run off the event loop) is classified whole, :meth:`~service.ops.ClassifyOps.classify_keys`.
+    (run off the event loop) is classified whole, :meth:`~service.ops.batch.BatchOps.classify_keys`.
     Anything else, errors included, is None, so the route reports it as it always has.
     """
     svc = state.store.service
