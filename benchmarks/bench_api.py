@@ -20,30 +20,14 @@ import os
 import socket
 import subprocess
 import sys
-import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from common import ROOT, store_url  # noqa: E402 - first: puts the repository on sys.path
 
 from service.core.signs import decode, to_string, triples  # noqa: E402
 from service.ops import Service  # noqa: E402
-
-
-def _store(url: str | None) -> str:
-    if url and (("://" in url) or Path(url).is_file()):
-        return url
-    from service.store.build import build_store
-
-    path = Path(url) if url else Path(tempfile.mkdtemp(prefix="clothstrata-bench-")) / "clothstrata.sqlite"
-    print(f"building the n <= 6 store at {path} ...", flush=True)
-    t = time.perf_counter()
-    build_store(path, n_max=6, missed_dir=path.parent)
-    print(f"  built in {time.perf_counter() - t:.1f} s", flush=True)
-    return str(path)
 
 
 def _free_port() -> int:
@@ -63,7 +47,7 @@ def bench_http(db: str, n_requests: int) -> None:
     env = {k: v for k, v in os.environ.items() if not k.startswith("CLOTHSTRATA_")}
     env["CLOTHSTRATA_LOG_LEVEL"] = "warning"
     proc = subprocess.Popen(
-        [sys.executable, "-c", "import sys; from service.api.server import run; run('127.0.0.1', int(sys.argv[1]), sys.argv[2])",
+        [sys.executable, "-c", "import sys; from service.api.server import run, settings_for; run(settings_for('127.0.0.1', int(sys.argv[1]), sys.argv[2], workers=1))",
          str(port), db],
         cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )
@@ -184,7 +168,7 @@ def main(argv=None) -> None:
     ap.add_argument("--queries", type=int, default=2000, help="shortest-transition queries")
     ap.add_argument("--skip-http", action="store_true")
     args = ap.parse_args(argv)
-    db = _store(args.database_url)
+    db = store_url(args.database_url)
     t = time.perf_counter()
     svc = Service.from_store(db)
     print(f"store {db}: n = {svc.n_values}, opened, verified and loaded in {time.perf_counter() - t:.2f} s")

@@ -17,29 +17,14 @@ Usage: python benchmarks/bench_perception.py [--database-url PATH] [--repeat 7]
 from __future__ import annotations
 
 import argparse
-import sys
-import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from common import store_url  # noqa: E402 - first: puts the repository on sys.path
 
 from service.core.trajectory import crossings  # noqa: E402
 from service.ops import Service  # noqa: E402
-
-
-def _store(url: str | None) -> str:
-    if url and (("://" in url) or Path(url).is_file()):
-        return url
-    from service.store.build import build_store
-
-    path = Path(url) if url else Path(tempfile.mkdtemp(prefix="clothstrata-bench-")) / "clothstrata.sqlite"
-    print(f"building the n <= 6 store at {path} ...", flush=True)
-    build_store(path, n_max=6, missed_dir=path.parent)
-    return str(path)
 
 
 def best(fn, repeat: int) -> float:
@@ -56,7 +41,7 @@ def main() -> None:
     ap.add_argument("--database-url")
     ap.add_argument("--repeat", type=int, default=7)
     args = ap.parse_args()
-    svc = Service.from_store(_store(args.database_url))
+    svc = Service.from_store(store_url(args.database_url))
     r = args.repeat
 
     pts = [[0, 0], [0.4, 0], [0.4, 0.3], [0, 0.3], [0.1, 0.2], [0.3, 0.02]]

@@ -17,33 +17,18 @@ Usage: python benchmarks/bench_plans.py [--database-url PATH] [--queries 300] [-
 from __future__ import annotations
 
 import argparse
-import sys
-import tempfile
 import time
 from collections import Counter
-from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from common import store_url  # noqa: E402 - first: puts the repository on sys.path
 
 from service.core.errors import NoPlan  # noqa: E402
 from service.core.orientation import orientation_signs  # noqa: E402
 from service.core.plan import crossing_distances  # noqa: E402
 from service.core.signs import encode  # noqa: E402
 from service.ops import Service  # noqa: E402
-
-
-def _store(url: str | None) -> str:
-    if url and (("://" in url) or Path(url).is_file()):
-        return url
-    from service.store.build import build_store
-
-    path = Path(url) if url else Path(tempfile.mkdtemp(prefix="clothstrata-bench-")) / "clothstrata.sqlite"
-    print(f"building the n <= 6 store at {path} ...", flush=True)
-    build_store(path, n_max=6, missed_dir=path.parent)
-    return str(path)
 
 
 def _stats(ms: list[float]) -> str:
@@ -120,7 +105,7 @@ def main() -> None:
     ap.add_argument("--movable-queries", type=int, default=150)
     ap.add_argument("--seed", type=int, default=2026)
     args = ap.parse_args()
-    svc = Service.from_store(_store(args.database_url))
+    svc = Service.from_store(store_url(args.database_url))
     svc.plan([[0, 0], [4, 0], [4, 3], [0, 3], [2, 1], [1, 2.5]], {"signs": "+" * 20})  # warm-up
     side_by_side(svc, args.queries, False, args.seed)
     side_by_side(svc, args.queries, True, args.seed + 1)

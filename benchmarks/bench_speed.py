@@ -41,8 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from common import ROOT, store_url  # noqa: E402 - first: puts the repository on sys.path
 
 from service.core.orientation import orientation_signs  # noqa: E402
 from service.core.signs import decode, encode_many, to_string, triples  # noqa: E402
@@ -56,17 +55,6 @@ def best(f, reps: int = 3) -> float:
         f()
         out = min(out, time.perf_counter() - t)
     return out
-
-
-def _store(url: str | None) -> str:
-    if url and ("://" in url or Path(url).is_file()):
-        return url
-    from service.store.build import build_store
-
-    path = Path(url) if url else Path(tempfile.mkdtemp(prefix="clothstrata-speed-")) / "clothstrata.sqlite"
-    print(f"building the n <= 6 store at {path} ...", flush=True)
-    build_store(path, n_max=6, missed_dir=path.parent)
-    return str(path)
 
 
 def float_signs(P: np.ndarray) -> np.ndarray:
@@ -562,7 +550,7 @@ def main(argv=None) -> None:
     ap.add_argument("--start-only", action="store_true", help="only row H4 (server start to ready)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
-    db = _store(args.database_url)
+    db = store_url(args.database_url)
     if args.start_only:
         bench_start(db)
         print(f"\n(whole run {time.perf_counter() - t0:.0f} s)")
