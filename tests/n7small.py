@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from service.core import stratify
+from service.core.distances import distance_table
 from service.core.enumerate import flip_candidates
 from service.core.model import Stratification, Transported
 from service.core.signs import triples
@@ -70,4 +71,5 @@ def few_orbits(codes, rep, perm, pool: WitnessPool, k: int = 4) -> Stratificatio
     s = Stratification(N, "exact", sub, witnesses, A, B, P, middle, edge_witness, states, {})
     s.extra.update(orbits=len(reps), refuted_flips=int(gone.sum()), wall_orbit_witnesses=int(len(wall_keys)),
                    few_orbits=True)
+    s.distances = distance_table(s)
     return s

@@ -181,6 +181,10 @@ class Atlas(Search):
             self._adj = _CsrRows(self._indptr, self._nbr, self._nbr_edge)
         self._code_list = codes.tolist()
         self._edge_points = self._triples[np.asarray(strat.edge_triple, dtype=np.int64)].astype(np.int8)
+        if strat.distances is not None:  # n = 7: shortest paths read off per-orbit distances
+            from .distances import OrbitDistances
+
+            self._distances = OrbitDistances(self, strat.distances)
 
     # ---- lookups -------------------------------------------------------------------------
     @property

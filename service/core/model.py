@@ -42,6 +42,8 @@ class Transported:
     >>> t = Transported(np.array([[[0, 0], [1, 0], [0, 1]]]), np.array([0, 0]), np.array([[0, 1, 2], [1, 0, 2]]))
     >>> t[1].tolist(), np.asarray(t[::-1]).shape
     ([[1, 0], [0, 0], [0, 1]], (2, 3, 2))
+    >>> t.tolist_at([1, 0]) == [t[1].tolist(), t[0].tolist()]
+    True
     """
 
     def __init__(self, base: np.ndarray, ref: np.ndarray, perm: np.ndarray):
@@ -76,6 +78,15 @@ class Transported:
         ref, perm = self.ref[lo:hi], self.perm[lo:hi].astype(np.intp)
         return np.take_along_axis(self.base[ref], perm[:, :, None], axis=1)
 
+    def tolist_at(self, idx) -> list:
+        """``[self[i].tolist() for i in idx]`` read from the witnesses as Python lists (held
+        once): a few dozen items, as a path's wall witnesses, without building arrays."""
+        base = self.__dict__.get("_base_lists")
+        if base is None:
+            base = self.__dict__["_base_lists"] = self.base.tolist()
+        idx = np.asarray(idx, dtype=np.int64)
+        return [[b[j][:] for j in p] for b, p in zip([base[r] for r in self.ref[idx].tolist()], self.perm[idx].tolist())]
+
     def __array__(self, dtype=None, copy=None):
         out = self.materialise()
         return out if dtype is None else out.astype(dtype)
@@ -107,6 +118,8 @@ class Stratification:
       "paper" (the adjacencies Algorithm 1 accepts); either way every stored edge carries its
       wall witness, and the build fails if the paper accepts a wall no configuration realises.
     - ``extra``: mode-specific findings, e.g. ``paper_missed`` in exact mode.
+    - ``distances``: for witnesses held per orbit, the crossing distance from each orbit's
+      lowest stratum to every stratum, modulo 3 (``service.core.distances``), or None.
     """
 
     n: int
@@ -121,6 +134,7 @@ class Stratification:
     states: dict[str, np.ndarray] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
     extra: dict = field(default_factory=dict)
+    distances: np.ndarray | None = None
 
     @property
     def n_strata(self) -> int:

@@ -6,7 +6,9 @@ indices, and never changes them. The heuristic over strata is the Hamming distan
 set: every wall crossing flips exactly one sign, so it is consistent and the first path popped at
 a target is a shortest one. With a :class:`~service.core.bounds.SubsetBound` attached
 (:meth:`Search.use_subset_bound`, the served n = 7 atlas) a single target uses that stronger
-consistent bound instead.
+consistent bound instead. With a per-orbit distance table (a stratification held per orbit,
+:mod:`service.core.distances`) a single target with nothing avoided and every point movable is
+not searched at all: the path is read off the table.
 
 Each search first deepens: a depth-first search within a budget, entering only nodes whose bound
 fits the budget left (neighbours in ascending order). The first budget is h(source): a path
@@ -54,6 +56,9 @@ class Search:
 
     #: the subset bound used for single targets (None: the Hamming distance)
     _bound = None
+    #: the per-orbit distance table (:class:`~service.core.distances.OrbitDistances`), which
+    #: answers a single target when nothing is avoided and every point may move
+    _distances = None
     #: bounds tried by iterative deepening before A* (to one target: h, h + 2, h + 4)
     _deepenings = 3
 
@@ -104,6 +109,10 @@ class Search:
         source = int(source)
         if targets.size == 1:
             t = int(targets[0])
+            if self._distances is not None and edge_ok is None and not blocked:
+                steps = self._distances.path(source, t)
+                if steps is not None:
+                    return Path(steps, len(steps))
             if self._bound is None:
                 h = self._heuristic(targets)
                 ct, codes = self._code_list[t], self._code_list

@@ -22,6 +22,7 @@ from .chirotope import valid_mask
 from .enumerate import enumerate_strata, flip_candidates, relations_hold
 from .errors import InvalidInput, WitnessError
 from .cells import grow_pool
+from .distances import distance_table
 from .model import Stratification, Transported
 from .paper import paper_cspace, paper_reachable
 from .signs import decode_many, to_string, triples
@@ -122,7 +123,8 @@ def build_stratification(
     # that edge_perm[e] sends to the representative wall's middle
     middle = np.argsort(edge_perm, axis=1)[np.arange(len(A)), wall_mid[which]].astype(np.int64)
     edge_witness = Transported(wall_w, which, edge_perm.astype(np.int8))
-    if not (n >= COMPACT_N if compact is None else compact):  # plain arrays, as they always were
+    per_orbit = n >= COMPACT_N if compact is None else compact
+    if not per_orbit:  # plain arrays, as they always were
         witnesses, edge_witness = np.asarray(witnesses), np.asarray(edge_witness)
     lap("edges")
 
@@ -138,6 +140,9 @@ def build_stratification(
         lap("paper comparison")
     verify_stratification(s)
     lap("verify")
+    if per_orbit:  # one search per orbit gives every distance (service.core.distances)
+        s.distances = distance_table(s)
+        lap("orbit distances")
     return s
 
 

@@ -56,6 +56,7 @@ class CompactReads:
                 states=states,
                 timings=dict(info.get("timings", {}).get("core", {}).get(str(n), {})),
                 extra=dict(info.get("extra", {}).get(str(n), {})),
+                distances=arrays.get("orbit_distances"),  # None in stores built before it
             )
         except (KeyError, ValueError, IndexError) as exc:
             raise StoreUnavailable(f"the compact arrays of n={n} are incomplete ({exc})", "incomplete") from None

@@ -78,6 +78,7 @@ def canonical(s: Stratification) -> Stratification:
         states=s.states,
         timings=s.timings,
         extra=s.extra,
+        distances=s.distances,
     )
 
 
@@ -119,6 +120,8 @@ def compact_arrays(s: Stratification) -> list[tuple[str, np.ndarray]]:
         out.append((f"state:{kind}", np.ascontiguousarray(np.asarray(s.states[kind]).astype("<i8"))))
     for kind in kinds_of(s):
         out.append((f"state_adjacencies:{kind}", state_adjacency_array(s, kind)))
+    if s.distances is not None:
+        out.append(("orbit_distances", np.ascontiguousarray(s.distances, dtype=np.uint8)))
     return out
 
 
@@ -339,7 +342,7 @@ def counts_of(strats: dict[int, Stratification]) -> dict[str, dict]:
             "state_adjacencies": 0 if compact else int(n_state_adj),
             "orbit_witnesses": len(s.witnesses.base) if compact else 0,
             "wall_witnesses": len(s.edge_witness.base) if compact else 0,
-            "arrays": len(ARRAY_DTYPES) + 2 * len(kinds) if compact else 0,
+            "arrays": len(ARRAY_DTYPES) + 2 * len(kinds) + (s.distances is not None) if compact else 0,
         }
         out[str(n)] = {
             "layout": "compact" if compact else "rows",

@@ -42,6 +42,10 @@ def first_difference(a: Stratification, b: Stratification) -> str | None:
     for k in a.states:
         if not np.array_equal(np.asarray(a.states[k]), np.asarray(b.states[k])):
             return f"states[{k}]"
+    if (a.distances is None) != (b.distances is None) or (
+        a.distances is not None and not np.array_equal(a.distances, b.distances)
+    ):
+        return "orbit distances"
     if a.n != b.n or a.mode != b.mode:
         return "n/mode"
     return None
