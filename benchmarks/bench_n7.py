@@ -26,6 +26,7 @@ runs; run it under ``/usr/bin/time -v`` for the peak memory). Then, in one proce
 from __future__ import annotations
 
 import argparse
+import gc
 import resource
 import sys
 import time
@@ -222,6 +223,33 @@ def queries(svc, rng, n: int, count: int) -> dict:
     }
 
 
+def table_against_search(svc, shortest_queries) -> None:
+    """The n = 7 random-pair rows with the per-orbit distance table and without it (the
+    subset-bound search), interleaved query by query; every table path as short as the
+    search's (an independent route to the same lengths)."""
+    a = svc.atlas(7)
+    table = a._distances
+    if table is None:
+        print("this store has no n = 7 distance table (built before it): the search answers")
+        return
+    ends = [(svc.lookup(s["signs"])[1], svc.lookup(t["signs"])[1]) for s, t in shortest_queries]
+    lengths, t = [[], []], [0.0, 0.0]
+    try:
+        for q, (u, v) in enumerate(ends):
+            for k in ((0, 1) if q % 2 else (1, 0)):
+                a._distances = (table, None)[k]
+                t0 = time.perf_counter()
+                lengths[k].append(a.shortest_path(u, np.asarray([v])).length)
+                t[k] += time.perf_counter() - t0
+    finally:
+        a._distances = table
+    if lengths[0] != lengths[1]:
+        bad = sum(x != y for x, y in zip(*lengths))
+        raise SystemExit(f"FAIL: {bad} table paths differ in length from the search's")
+    print(f"n = 7 core path, table {t[0] / len(ends) * 1e3:.3f} ms vs search {t[1] / len(ends) * 1e3:.3f} ms "
+          f"({t[1] / t[0]:.1f}x); all {len(ends)} lengths equal (mean {np.mean(lengths[0]):.1f} crossings)")
+
+
 def latency(svc, rng, count: int, before_ref: str | None = None) -> None:
     ops = {"classify": svc.classify, "neighbours": svc.neighbors, "shortest": svc.shortest,
            "to an sn state": svc.shortest, "over cyclic": svc.shortest}
@@ -235,6 +263,7 @@ def latency(svc, rng, count: int, before_ref: str | None = None) -> None:
     for row in ROWS:
         t6, t7 = timed_pair(ops[row], q[6][row], q[7][row])
         print(f"{row:<15} {t6:8.3f} {t7:8.3f} {t7 / t6:6.2f}x")
+    table_against_search(svc, q[7]["shortest"])
     if not before_ref:
         return
     mod = before_atlas_class(before_ref)
@@ -293,6 +322,10 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     svc = Service.from_store(a.database_url)
     a7 = svc.atlas(7)
+    # as a server worker does after loading (service/api/deps.py): otherwise each full
+    # collection walks the loaded lists (40 ms at n <= 7) inside whichever query it lands on
+    gc.collect()
+    gc.freeze()
     print(f"ready (open, verify counts + sha256, load n = 3..7): {time.perf_counter() - t0:.2f} s, "
           f"RSS {current_rss_mb():.0f} MB (python + imports before: {base:.0f} MB)")
     rng = np.random.default_rng(a.seed)

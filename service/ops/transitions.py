@@ -10,6 +10,7 @@ from ..core.errors import (
     InvalidInput,
 )
 from ..core.graph import Atlas, NotAStratum, Path, alignment
+from ..core.model import Transported
 from .base import NotStored, ServiceBase
 
 __all__ = ["TransitionOps"]
@@ -142,7 +143,8 @@ class TransitionOps(ServiceBase):
         if not edges:
             return []
         idx = np.asarray(edges, dtype=np.int64)
-        witnesses = np.asarray(atlas.strat.edge_witness[idx]).tolist()
+        ew = atlas.strat.edge_witness
+        witnesses = ew.tolist_at(idx) if isinstance(ew, Transported) else np.asarray(ew[idx]).tolist()
         triples = atlas._edge_points[idx].tolist()
         middles = np.asarray(atlas.strat.edge_middle)[idx].tolist()
         return [
