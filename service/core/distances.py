@@ -165,6 +165,21 @@ class OrbitDistances:
         the start), or None when none joins them."""
         if source == target:
             return [(source, -1)]
+        found = self.walk(source, target)
+        if found is None:
+            return None
+        walk, x = found
+        codes = self._atlas._code_list
+        mapped = self._act(inverse(x), self._atlas.codes[np.asarray(walk)])
+        nodes = np.searchsorted(self._atlas.codes, mapped)
+        if nodes[0] != source or nodes[-1] != target or not np.array_equal(self._atlas.codes[np.minimum(nodes, len(codes) - 1)], mapped):
+            raise InvalidInput(f"n={self.n}: the distance table does not match the stratification")
+        return list(zip(nodes.tolist(), [-1] + self._edges_between(nodes).tolist()))
+
+    def walk(self, source: int, target: int) -> tuple[list[int], tuple[int, ...]] | None:
+        """(walk, x): the strata of a shortest walk from x.source to the source of target's
+        orbit (``len(walk) - 1`` is the distance), x the relabelling taking target there; None
+        when no path joins source and target."""
         codes = self._atlas._code_list
         o = self._orbit[target]
         s_o = self._source_list[o]
@@ -176,13 +191,7 @@ class OrbitDistances:
         if w == len(codes) or codes[w] != c:
             raise InvalidInput(f"n={self.n}: the stratification is not closed under relabelling")
         walk = self._descend(w, s_o, o)
-        if walk is None:
-            return None
-        mapped = self._act(inverse(x), self._atlas.codes[np.asarray(walk)])
-        nodes = np.searchsorted(self._atlas.codes, mapped)
-        if nodes[0] != source or nodes[-1] != target or not np.array_equal(self._atlas.codes[np.minimum(nodes, len(codes) - 1)], mapped):
-            raise InvalidInput(f"n={self.n}: the distance table does not match the stratification")
-        return list(zip(nodes.tolist(), [-1] + self._edges_between(nodes).tolist()))
+        return None if walk is None else (walk, x)
 
     def _descend(self, w: int, s_o: int, o: int) -> list[int] | None:
         """The strata of a shortest walk from w to s_o, first neighbour in CSR order one
