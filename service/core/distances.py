@@ -160,12 +160,13 @@ class OrbitDistances:
         """dist(source of ``orbit``, stratum x) mod 3, or 3 when unreachable."""
         return self._table[orbit * self._width + (x >> 2)] >> ((x & 3) << 1) & 3
 
-    def path(self, source: int, target: int) -> list[tuple[int, int]] | None:
+    def path(self, source: int, target: int, found=None) -> list[tuple[int, int]] | None:
         """A shortest path from ``source`` to ``target`` as (stratum, edge) steps (edge -1 for
-        the start), or None when none joins them."""
+        the start), or None when none joins them. ``found``: their :meth:`walk`, if known."""
         if source == target:
             return [(source, -1)]
-        found = self.walk(source, target)
+        if found is None:
+            found = self.walk(source, target)
         if found is None:
             return None
         walk, x = found

@@ -128,8 +128,14 @@ class Search:
                 if steps is not None:
                     return Path(steps, expanded)
             return self._astar(source, targets, edge_ok, blocked, movable, h, expanded)
-        # a state's members: first a path of the least Hamming distance to the nearest ones
         tcodes = self.codes[targets] if codes is None else np.asarray(codes, dtype=np.int64)
+        if self._distances is not None and edge_ok is None and not blocked and targets.size <= _NEAREST_MAX:
+            from .nearest import nearest_path  # the nearest member by exact distances
+
+            steps = nearest_path(self, source, targets, tcodes)
+            if steps is not None:
+                return Path(steps, len(steps))
+        # a state's members: first a path of the least Hamming distance to the nearest ones
         d = np.bitwise_count(tcodes ^ self._code_list[source])
         near = d == d.min()
         nearest = targets[near]
@@ -434,6 +440,11 @@ class Search:
         cache[key] = rows  # most recently used last
         return rows
 
+
+#: target sets of up to this many strata go to :func:`~service.core.nearest.nearest_path` when
+#: the atlas has a distance table; larger ones (an S_7 orbit: up to 5040) have many members at
+#: the least Hamming distance, which the search reaches faster
+_NEAREST_MAX = 2048
 
 #: quotient graphs of up to this many arcs are kept as Python lists (about 72 bytes an arc)
 _LIST_ARCS = 400_000

@@ -110,3 +110,49 @@ def test_tables_that_do_not_fit_are_refused(compact5):
     with pytest.raises(InvalidInput, match="per orbit"):
         orbit_sources(build_stratification(4))
     assert isinstance(OrbitDistances(Atlas(s), s.distances).nbytes, int)
+
+
+@pytest.fixture(scope="module")
+def bounded6(compact6):
+    """The compact n = 6 atlas with the subset bound from n = 5, as the served n = 7 one has."""
+    from service.core.graph import link_sub_atlases
+
+    atlases = {5: Atlas(build_stratification(5)), 6: Atlas(compact6)}
+    link_sub_atlases(atlases, min_strata=0)
+    assert atlases[6]._bound is not None
+    return atlases[6]
+
+
+@pytest.mark.parametrize("which", ["compact6", "bounded6", "small_n7"])
+def test_paths_to_the_nearest_member_of_a_state_are_shortest(which, request):
+    from service.core.nearest import lower_bounds
+
+    a = request.getfixturevalue(which)
+    a = a if isinstance(a, Atlas) else Atlas(a)
+    s = a.strat
+    searched = Atlas(replace(s, distances=None))
+    rng = np.random.default_rng(len(which))
+    seen = 0
+    for kind in sorted(s.states):
+        labels = a.state_labels(kind)
+        for u, k in zip(rng.integers(0, s.n_strata, 25).tolist(), rng.integers(0, labels.size, 25).tolist()):
+            members = a.members(kind, labels[k])
+            try:
+                want = searched.shortest_path(u, members).length
+            except NoPath:
+                with pytest.raises(NoPath):
+                    a.shortest_path(u, members, codes=a.codes[members])
+                continue
+            steps = a.shortest_path(u, members, codes=a.codes[members]).steps
+            assert steps[0] == (u, -1) and steps[-1][0] in set(members.tolist())
+            assert len(steps) - 1 == want, (kind, u, k)
+            for (x, _), (y, e) in zip(steps, steps[1:]):
+                assert sorted((int(s.edge_a[e]), int(s.edge_b[e]))) == sorted((x, y))
+            # the bounds are below every member's distance, and the nearest one's is met
+            d = _bfs(a._indptr, a._nbr, u, s.n_strata)[members]
+            lb = lower_bounds(a, u, members, a.codes[members])
+            ok = d >= 0  # the few n = 7 orbits: some members are in other components
+            assert (lb[ok] <= d[ok]).all() and (lb >= np.bitwise_count(a.codes[members] ^ a.codes[u])).all()
+            assert d[ok].min() == want
+            seen += 1
+    assert seen >= 35  # fixed seeds: 41 of the few n = 7 orbits' queries have a reachable member
