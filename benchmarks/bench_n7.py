@@ -18,7 +18,9 @@ runs; run it under ``/usr/bin/time -v`` for the peak memory). Then, in one proce
 3. times classify, neighbours and shortest transitions (to a stratum, to an sn state, over
    the cyclic states) for n = 6 and n = 7 side by side, and prints the ratios (target: n = 7
    within 2x of n = 6);
-   (n = 6 and n = 7 queries interleaved); ``--before GIT_REF`` also times the shortest rows
+   (n = 6 and n = 7 queries interleaved), and the n = 7 shortest paths to a stratum and over
+   the cyclic states with the distance table against the search (lengths equal);
+   ``--before GIT_REF`` also times the shortest rows
    with service/core as of GIT_REF, query by query in the same process. ``--latency-only``
    skips step 2.
 """
@@ -250,6 +252,32 @@ def table_against_search(svc, shortest_queries) -> None:
           f"({t[1] / t[0]:.1f}x); all {len(ends)} lengths equal (mean {np.mean(lengths[0]):.1f} crossings)")
 
 
+def states_against_search(svc, over_queries) -> None:
+    """The n = 7 over-cyclic rows with the table (service.core.orbitpaths) and without it (the
+    quotient search), interleaved query by query; every table path as short as the search's."""
+    a = svc.atlas(7)
+    table = a._distances
+    if table is None:
+        return
+    of = a.state_of("cyclic")
+    ends = [(int(of[svc.lookup(s["signs"])[1]]), int(of[svc.lookup(t["signs"])[1]])) for s, t, _ in over_queries]
+    lengths, t = [[], []], [0.0, 0.0]
+    try:
+        for q, (u, v) in enumerate(ends):
+            for k in ((0, 1) if q % 2 else (1, 0)):
+                a._distances = (table, None)[k]
+                t0 = time.perf_counter()
+                lengths[k].append(a.shortest_state_path("cyclic", u, v).length)
+                t[k] += time.perf_counter() - t0
+    finally:
+        a._distances = table
+    if lengths[0] != lengths[1]:
+        bad = sum(x != y for x, y in zip(*lengths))
+        raise SystemExit(f"FAIL: {bad} over-cyclic table paths differ in length from the search's")
+    print(f"n = 7 core over cyclic, table {t[0] / len(ends) * 1e3:.3f} ms vs search {t[1] / len(ends) * 1e3:.3f} ms "
+          f"({t[1] / t[0]:.1f}x); all {len(ends)} lengths equal (mean {np.mean(lengths[0]):.1f} steps)")
+
+
 def latency(svc, rng, count: int, before_ref: str | None = None) -> None:
     ops = {"classify": svc.classify, "neighbours": svc.neighbors, "shortest": svc.shortest,
            "to an sn state": svc.shortest, "over cyclic": svc.shortest}
@@ -264,6 +292,7 @@ def latency(svc, rng, count: int, before_ref: str | None = None) -> None:
         t6, t7 = timed_pair(ops[row], q[6][row], q[7][row])
         print(f"{row:<15} {t6:8.3f} {t7:8.3f} {t7 / t6:6.2f}x")
     table_against_search(svc, q[7]["shortest"])
+    states_against_search(svc, q[7]["over cyclic"])
     if not before_ref:
         return
     mod = before_atlas_class(before_ref)

@@ -194,9 +194,9 @@ class OrbitDistances:
         walk = self._descend(w, s_o, o)
         return None if walk is None else (walk, x)
 
-    def _descend(self, w: int, s_o: int, o: int) -> list[int] | None:
+    def _descend(self, w: int, s_o: int, o: int, budget: int | None = None) -> list[int] | None:
         """The strata of a shortest walk from w to s_o, first neighbour in CSR order one
-        residue lower each step; None when w is unreachable."""
+        residue lower each step; None when w is unreachable, or farther than ``budget`` steps."""
         table, off = self._table, o * self._width
         m = table[off + (w >> 2)] >> ((w & 3) << 1) & 3
         if m == UNREACHABLE:
@@ -206,6 +206,8 @@ class OrbitDistances:
         down = (2, 0, 1)  # (m - 1) mod 3
         limit = self._atlas.n_strata
         while w != s_o:
+            if budget is not None and len(walk) > budget:
+                return None
             want = down[m]
             for i in range(indptr[w], indptr[w + 1]):
                 v = nbr[i]

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import NoPath
+from .orbitpaths import orbit_state_path
 from .signs import n_triples
 
 __all__ = ["ORBIT_KINDS", "Path", "Search"]
@@ -354,6 +355,10 @@ class Search:
         rows = self._quotient_adjacency(kind, None if movable is None else frozenset(int(p) for p in movable))
         if source == target:
             return Path([(source, -1)], 1)
+        if kind in ORBIT_KINDS and self._distances is not None and movable is None and not blocked:
+            steps = orbit_state_path(self, kind, source, target, rows)  # None: the search says why
+            if steps is not None:
+                return Path(steps, len(steps))
         if kind in ORBIT_KINDS:
             members = self.codes[self.members(kind, int(labels[target]))].tolist()
             if len(members) <= 64:
