@@ -8,7 +8,8 @@ a target is a shortest one. With a :class:`~service.core.bounds.SubsetBound` att
 (:meth:`Search.use_subset_bound`, the served n = 7 atlas) a single target uses that stronger
 consistent bound instead. With a per-orbit distance table (a stratification held per orbit,
 :mod:`service.core.distances`) a single target with nothing avoided and every point movable is
-not searched at all: the path is read off the table.
+not searched at all: the path is read off the table; so is a shortest path over an orbit kind
+(:mod:`service.core.orbitpaths`) under the same conditions.
 
 Each search first deepens: a depth-first search within a budget, entering only nodes whose bound
 fits the budget left (neighbours in ascending order). The first budget is h(source): a path
@@ -343,7 +344,9 @@ class Search:
         it. ``avoid``: state indices. Self-loops are never steps.
 
         For kinds whose states are orbits of a group of relabellings (:data:`ORBIT_KINDS`,
-        targets of at most 64 strata): the descent, then A*, with the bound of
+        targets of at most 64 strata): with a per-orbit distance table, every point movable and
+        nothing avoided, read off the table (:func:`~service.core.orbitpaths.orbit_state_path`);
+        otherwise the descent, then A*, with the bound of
         :meth:`_orbit_bound` (at n = 7 the cyclic quotient has 171 228 states; a BFS visited
         most of them per query). Otherwise a bidirectional BFS: whole levels, the smaller
         frontier first; the first state reached from both sides closes a shortest path (every
