@@ -30,7 +30,7 @@ from .budget import check_budget
 from .deps import StoreState
 from .docs import install_docs
 from .middleware import ApiKeyGate, FastPath, RequestContext
-from .offload import BodyGate, WorkPool
+from .offload import BodyGate, WorkPool, run_sync
 from .openapi import openapi_schema, operation_id
 from .problems import install_handlers
 from .routers import classify, meta, mesh, pictures, plans, states, strata, trajectories, transitions
@@ -61,10 +61,24 @@ TAGS = [
 ]
 
 
+def _inline_sync_routes() -> None:
+    """FastAPI runs plain ``def`` routes and dependencies through ``run_in_threadpool``: inside a
+    WorkPool thread, call them in place instead (:func:`~service.api.offload.run_sync`)."""
+    import fastapi.dependencies.utils
+    import fastapi.routing
+
+    for module in (fastapi.routing, fastapi.dependencies.utils):
+        current = module.run_in_threadpool
+        if not getattr(current, "clothstrata_inline", False):
+            module.run_in_threadpool = run_sync(current)
+            module.run_in_threadpool.clothstrata_inline = True
+
+
 def create_app(settings: Settings | None = None, service: Service | None = None) -> FastAPI:
     """The FastAPI app. ``service`` injects already loaded stratifications (tests, notebooks);
     without it the store named by ``settings.database_url`` is loaded at start-up."""
     settings = settings or Settings()
+    _inline_sync_routes()
     store = StoreState(settings, service)
     pool = WorkPool(settings.cpu_threads, settings.max_pending, settings.request_timeout, settings.retry_after)
 

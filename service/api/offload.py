@@ -14,7 +14,8 @@
   keeps answering ``/livez`` and light routes.
 
 :class:`WorkPool` runs the rest of the ASGI app for one request in a worker thread that owns a
-private event loop. The request carries a :class:`~service.ops.deadline.WorkToken`: past
+private event loop. Plain ``def`` routes run right in that thread (:func:`run_sync`), and the
+answer's start and first body part reach the main loop in one hand-off. The request carries a :class:`~service.ops.deadline.WorkToken`: past
 ``request_timeout`` the client gets 504 and the work's next :func:`~service.ops.deadline.checkpoint`
 stops it; when the client disconnects, the work is stopped the same way and nothing is sent.
 With ``max_pending`` heavy requests queued or running, the next one is refused at once with 503
@@ -35,11 +36,28 @@ from typing import Any
 from ..ops.deadline import WorkCancelled, WorkToken, _current as _token_var
 from .problems import PROBLEM_JSON, deadline_response, problem_body
 
-__all__ = ["BodyGate", "WorkPool", "replay"]
+__all__ = ["BodyGate", "WorkPool", "replay", "run_sync"]
 
 log = logging.getLogger("clothstrata.api")
 
 _NO_BODY = frozenset({"GET", "HEAD", "OPTIONS", "DELETE", "TRACE"})
+
+#: ``inline`` is True in WorkPool threads, whose event loop serves one request at a time
+_worker = threading.local()
+
+
+def run_sync(default):
+    """A replacement for ``run_in_threadpool`` (what FastAPI runs a plain ``def`` route with):
+    in a WorkPool thread the route is called right there, as that thread's loop has nothing else
+    to do; elsewhere ``default`` (anyio's thread pool) as before. Saves two thread hand-offs a
+    request."""
+
+    async def run(func, *args, **kwargs):
+        if getattr(_worker, "inline", False):
+            return func(*args, **kwargs)
+        return await default(func, *args, **kwargs)
+
+    return run
 
 
 async def send_problem(scope, send, slug: str, detail: str, status: int | None = None, headers=(), close=False, **extra):
@@ -57,7 +75,7 @@ class _Job:
     """One request handed to a worker thread."""
 
     __slots__ = ("app", "scope", "body", "send", "loop", "token", "context", "future", "lock", "sending",
-                 "abandoned", "body_given")
+                 "abandoned", "body_given", "head")
 
     def __init__(self, app, scope, body: bytes, send, loop, token: WorkToken, future: asyncio.Future):
         self.app, self.scope, self.body, self.send, self.loop = app, scope, body, send, loop
@@ -68,6 +86,7 @@ class _Job:
         self.sending = False  # the worker has started the response
         self.abandoned = False  # the main loop answered (504) or the client left: drop what the worker sends
         self.body_given = False
+        self.head = None  # the response start, sent with the first body message
 
     # the ASGI receive and send of the app inside the worker (run on the worker's own loop)
     async def receive(self) -> dict:
@@ -79,11 +98,19 @@ class _Job:
         return {"type": "http.disconnect"}
 
     async def forward(self, message: dict) -> None:
+        if message["type"] == "http.response.start":  # held: one hand-off for start and body
+            self.head = message
+            return
         with self.lock:
             if self.abandoned:
                 return
             self.sending = True
-        asyncio.run_coroutine_threadsafe(self.send(message), self.loop).result()
+        messages, self.head = ([self.head, message] if self.head is not None else [message]), None
+        asyncio.run_coroutine_threadsafe(self._send_all(messages), self.loop).result()
+
+    async def _send_all(self, messages: list[dict]) -> None:
+        for message in messages:
+            await self.send(message)
 
 
 class WorkPool:
@@ -120,6 +147,7 @@ class WorkPool:
     def _work(self) -> None:
         loop = asyncio.new_event_loop()
         asyncio.set_event_loop(loop)
+        _worker.inline = True  # sync routes run right here (see run_sync)
         try:
             while True:
                 job = self._queue.get()

@@ -322,3 +322,71 @@ def test_a_worker_survives_a_request_whose_loop_closed():
     assert [m["type"] for m in sent] == ["http.response.start", "http.response.body"]
     assert all(t.is_alive() for t in pool._workers)
     pool.close()
+
+
+class WhereService(Service):
+    """Records the thread each shortest transition runs in."""
+
+    threads: list[str] = []
+
+    def shortest(self, *a, **k):
+        WhereService.threads.append(threading.current_thread().name)
+        return super().shortest(*a, **k)
+
+
+def test_sync_routes_run_inside_their_work_pool_thread(svc):
+    """A plain-def route of a pooled request runs in that WorkPool thread (whose loop has nothing
+    else to do), not after one more hand-off to anyio's threads; GET routes keep anyio's."""
+    service = WhereService({n: a.strat for n, a in svc.atlases.items() if n <= 5}, limits=svc.limits)
+    with TestClient(_app(service)) as c:
+        body = {"source": {"signs": "+" * 10}, "target": {"signs": "-" + "+" * 9}}
+        for _ in range(3):
+            r = c.post("/v1/transitions/shortest", json=body)
+            assert r.status_code == 200 and r.json()["length"] == 1
+        assert WhereService.threads and all(t.startswith("clothstrata-work-") for t in WhereService.threads)
+        import fastapi.routing
+
+        wrapped = fastapi.routing.run_in_threadpool
+        assert wrapped.clothstrata_inline
+        create_app(Settings(), service=service)  # wrapped once, however many apps
+        assert fastapi.routing.run_in_threadpool is wrapped
+        r = c.get("/v1/strata/" + "+" * 10)
+        assert r.status_code == 200
+
+
+def test_a_pooled_answer_is_one_hand_off_to_the_event_loop():
+    """The worker holds the response start and sends it with the first body message."""
+    from service.api.offload import _Job
+    from service.ops.deadline import WorkToken
+
+    sent = []
+
+    async def send(message):
+        sent.append((message["type"], threading.current_thread().name))
+
+    async def main():
+        loop = asyncio.get_running_loop()
+        job = _Job(None, {}, b"", send, loop, WorkToken(5.0), loop.create_future())
+        calls = []
+        real = asyncio.run_coroutine_threadsafe
+
+        def counting(coro, lp):
+            calls.append(1)
+            return real(coro, lp)
+
+        def worker():
+            asyncio.run_coroutine_threadsafe = counting
+            try:
+                asyncio.run(job.forward({"type": "http.response.start", "status": 200, "headers": []}))
+                asyncio.run(job.forward({"type": "http.response.body", "body": b"{}", "more_body": False}))
+            finally:
+                asyncio.run_coroutine_threadsafe = real
+
+        t = threading.Thread(target=worker)
+        t.start()
+        while t.is_alive():
+            await asyncio.sleep(0.01)
+        return calls
+
+    calls = asyncio.run(main())
+    assert [m for m, _ in sent] == ["http.response.start", "http.response.body"] and len(calls) == 1
