@@ -138,3 +138,18 @@ def test_a_table_that_does_not_fit_is_refused(compact5):
     zero = Atlas(replace(compact5, distances=np.zeros_like(compact5.distances)))  # every residue 0
     with pytest.raises(InvalidInput, match="distance table"):
         zero.shortest_state_path("cyclic", 0, zero.state_labels("cyclic").size - 1)
+
+
+def test_csr_quotient_rows_give_the_same_steps(compact6, monkeypatch):
+    """At n = 7 the cyclic quotient is kept as CSR arrays (each step's edge by bisection)."""
+    from service.core import search
+
+    lists = Atlas(compact6)
+    assert isinstance(lists._quotient_adjacency("cyclic", None), search._ListRows)
+    monkeypatch.setattr(search, "_LIST_ARCS", 0)
+    csr = Atlas(compact6)
+    assert isinstance(csr._quotient_adjacency("cyclic", None), search._Rows)
+    rng = np.random.default_rng(29)
+    k = csr.state_labels("cyclic").size
+    for u, t in rng.integers(0, k, (100, 2)).tolist():
+        assert csr.shortest_state_path("cyclic", u, t).steps == lists.shortest_state_path("cyclic", u, t).steps
