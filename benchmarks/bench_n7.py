@@ -15,8 +15,8 @@ runs; run it under ``/usr/bin/time -v`` for the peak memory). Then, in one proce
    - moving one point of a random configuration along a segment crosses walls one at a time;
      consecutive strata along it must be stored neighbours through exactly that triple;
    - the S_7 orbit count by Burnside's lemma equals the stored S_n-state count;
-3. times classify, neighbours and shortest transitions (to a stratum, to an sn state, over
-   the cyclic states) for n = 6 and n = 7 side by side, and prints the ratios (target: n = 7
+3. times classify, neighbours and shortest transitions (to a stratum, to a state of every kind
+   both n have, over the cyclic states) for n = 6 and n = 7 side by side, and prints the ratios (target: n = 7
    within 2x of n = 6);
    (n = 6 and n = 7 queries interleaved), and the n = 7 shortest paths to a stratum and over
    the cyclic states with the distance table against the search (lengths equal);
@@ -222,60 +222,44 @@ def queries(svc, rng, n: int, count: int) -> dict:
         "to an sn state": [({"signs": s}, {"state": name(sn[k]), "kind": "sn"})
                            for s, k in zip(signs, rng.integers(0, sn.size, size=count))],
         "over cyclic": [({"signs": s}, {"signs": d}, "cyclic") for s, d in zip(signs, other)],
+        **{f"to a {kind} state": [({"signs": s}, {"state": name(k), "kind": kind}) for s, k in
+                                  zip(signs, rng.choice(a.state_labels(kind), size=count))]
+           for kind in sorted(set(svc.atlas(6).strat.states) - {"sn"})},  # the kinds both n have
     }
 
 
-def table_against_search(svc, shortest_queries) -> None:
-    """The n = 7 random-pair rows with the per-orbit distance table and without it (the
-    subset-bound search), interleaved query by query; every table path as short as the
-    search's (an independent route to the same lengths)."""
+def table_against_search(svc, q7) -> None:
+    """The n = 7 random-pair and over-cyclic queries in the core with the per-orbit distance
+    table and without it (the searches), interleaved query by query; every table path as short
+    as the search's (an independent route to the same lengths)."""
     a = svc.atlas(7)
     table = a._distances
     if table is None:
-        print("this store has no n = 7 distance table (built before it): the search answers")
-        return
-    ends = [(svc.lookup(s["signs"])[1], svc.lookup(t["signs"])[1]) for s, t in shortest_queries]
-    lengths, t = [[], []], [0.0, 0.0]
-    try:
-        for q, (u, v) in enumerate(ends):
-            for k in ((0, 1) if q % 2 else (1, 0)):
-                a._distances = (table, None)[k]
-                t0 = time.perf_counter()
-                lengths[k].append(a.shortest_path(u, np.asarray([v])).length)
-                t[k] += time.perf_counter() - t0
-    finally:
-        a._distances = table
-    if lengths[0] != lengths[1]:
-        bad = sum(x != y for x, y in zip(*lengths))
-        raise SystemExit(f"FAIL: {bad} table paths differ in length from the search's")
-    print(f"n = 7 core path, table {t[0] / len(ends) * 1e3:.3f} ms vs search {t[1] / len(ends) * 1e3:.3f} ms "
-          f"({t[1] / t[0]:.1f}x); all {len(ends)} lengths equal (mean {np.mean(lengths[0]):.1f} crossings)")
-
-
-def states_against_search(svc, over_queries) -> None:
-    """The n = 7 over-cyclic rows with the table (service.core.orbitpaths) and without it (the
-    quotient search), interleaved query by query; every table path as short as the search's."""
-    a = svc.atlas(7)
-    table = a._distances
-    if table is None:
+        print("this store has no n = 7 distance table (built before it): the searches answer")
         return
     of = a.state_of("cyclic")
-    ends = [(int(of[svc.lookup(s["signs"])[1]]), int(of[svc.lookup(t["signs"])[1]])) for s, t, _ in over_queries]
-    lengths, t = [[], []], [0.0, 0.0]
-    try:
-        for q, (u, v) in enumerate(ends):
-            for k in ((0, 1) if q % 2 else (1, 0)):
-                a._distances = (table, None)[k]
-                t0 = time.perf_counter()
-                lengths[k].append(a.shortest_state_path("cyclic", u, v).length)
-                t[k] += time.perf_counter() - t0
-    finally:
-        a._distances = table
-    if lengths[0] != lengths[1]:
-        bad = sum(x != y for x, y in zip(*lengths))
-        raise SystemExit(f"FAIL: {bad} over-cyclic table paths differ in length from the search's")
-    print(f"n = 7 core over cyclic, table {t[0] / len(ends) * 1e3:.3f} ms vs search {t[1] / len(ends) * 1e3:.3f} ms "
-          f"({t[1] / t[0]:.1f}x); all {len(ends)} lengths equal (mean {np.mean(lengths[0]):.1f} steps)")
+    pair = [(svc.lookup(s["signs"])[1], svc.lookup(t["signs"])[1]) for s, t in q7["shortest"]]
+    rows = {
+        "path": (lambda u, v: a.shortest_path(u, np.asarray([v])).length, pair, "crossings"),
+        "over cyclic": (lambda u, v: a.shortest_state_path("cyclic", u, v).length,
+                        [(int(of[u]), int(of[v])) for u, v in pair], "steps"),
+    }
+    for row, (run, ends, unit) in rows.items():
+        lengths, t = [[], []], [0.0, 0.0]
+        try:
+            for q, (u, v) in enumerate(ends):
+                for k in ((0, 1) if q % 2 else (1, 0)):
+                    a._distances = (table, None)[k]
+                    t0 = time.perf_counter()
+                    lengths[k].append(run(u, v))
+                    t[k] += time.perf_counter() - t0
+        finally:
+            a._distances = table
+        if lengths[0] != lengths[1]:
+            bad = sum(x != y for x, y in zip(*lengths))
+            raise SystemExit(f"FAIL: {bad} {row} table paths differ in length from the search's")
+        print(f"n = 7 core {row}, table {t[0] / len(ends) * 1e3:.3f} ms vs search {t[1] / len(ends) * 1e3:.3f} ms "
+              f"({t[1] / t[0]:.1f}x); all {len(ends)} lengths equal (mean {np.mean(lengths[0]):.1f} {unit})")
 
 
 def latency(svc, rng, count: int, before_ref: str | None = None) -> None:
@@ -287,12 +271,14 @@ def latency(svc, rng, count: int, before_ref: str | None = None) -> None:
         for row in ROWS:
             ops[row](*q[n][row][0])
     print(f"first calls (caches: state indices, the n = 7 cyclic quotient graph): {time.perf_counter() - t0:.2f} s")
-    print(f"{'':<15} {'n = 6':>8} {'n = 7':>8} {'n7/n6':>7}   (ms per query, n = 6 and n = 7 interleaved; target <= 2x)")
-    for row in ROWS:
-        t6, t7 = timed_pair(ops[row], q[6][row], q[7][row])
-        print(f"{row:<15} {t6:8.3f} {t7:8.3f} {t7 / t6:6.2f}x")
-    table_against_search(svc, q[7]["shortest"])
-    states_against_search(svc, q[7]["over cyclic"])
+    print(f"{'':<22} {'n = 6':>8} {'n = 7':>8} {'n7/n6':>7}   (ms per query, n = 6 and n = 7 interleaved; target <= 2x)")
+    for row in ROWS[:4] + tuple(r for r in q[6] if r not in ROWS) + ROWS[4:]:
+        f = ops.get(row, svc.shortest)
+        if row not in ROWS:
+            f(*q[6][row][0]), f(*q[7][row][0])  # the kind's state index, once
+        t6, t7 = timed_pair(f, q[6][row], q[7][row])
+        print(f"{row:<22} {t6:8.3f} {t7:8.3f} {t7 / t6:6.2f}x")
+    table_against_search(svc, q[7])
     if not before_ref:
         return
     mod = before_atlas_class(before_ref)
