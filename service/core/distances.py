@@ -169,13 +169,20 @@ class OrbitDistances:
             found = self.walk(source, target)
         if found is None:
             return None
-        walk, x = found
-        codes = self._atlas._code_list
-        mapped = self._act(inverse(x), self._atlas.codes[np.asarray(walk)])
-        nodes = np.searchsorted(self._atlas.codes, mapped)
-        if nodes[0] != source or nodes[-1] != target or not np.array_equal(self._atlas.codes[np.minimum(nodes, len(codes) - 1)], mapped):
+        nodes = self.unmap(*found)
+        if nodes[0] != source or nodes[-1] != target:
             raise InvalidInput(f"n={self.n}: the distance table does not match the stratification")
         return list(zip(nodes.tolist(), [-1] + self._edges_between(nodes).tolist()))
+
+    def unmap(self, walk: list[int], x: tuple[int, ...]) -> np.ndarray:
+        """The strata of ``walk`` relabelled by x^-1, back to the labelling it was walked from
+        (int64 indices, in walk order)."""
+        codes = self._atlas.codes
+        mapped = self._act(inverse(x), codes[np.asarray(walk)])
+        nodes = np.searchsorted(codes, mapped)
+        if not np.array_equal(codes[np.minimum(nodes, codes.size - 1)], mapped):
+            raise InvalidInput(f"n={self.n}: the distance table does not match the stratification")
+        return nodes
 
     def walk(self, source: int, target: int) -> tuple[list[int], tuple[int, ...]] | None:
         """(walk, x): the strata of a shortest walk from x.source to the source of target's

@@ -77,9 +77,8 @@ def orbit_state_path(atlas, kind: str, source: int, target: int, rows) -> list[t
     if best is None:
         return None
     # back to the original labelling: a path from the member to a, reversed
-    mapped = dist._act(inverse(y), atlas.codes[np.asarray(best)])
-    nodes = np.searchsorted(atlas.codes, mapped)
-    if not np.array_equal(atlas.codes[np.minimum(nodes, atlas.n_strata - 1)], mapped) or nodes[-1] != a:
+    nodes = dist.unmap(best, y)
+    if nodes[-1] != a:
         raise InvalidInput(f"n={atlas.n}: the distance table does not match the stratification")
     states = atlas._state_index(kind)[1][nodes[::-1]].tolist()
     if states[0] != source or states[-1] != target:
