@@ -58,6 +58,10 @@ class CompactReads:
                 extra=dict(info.get("extra", {}).get(str(n), {})),
                 distances=arrays.get("orbit_distances"),  # None in stores built before it
             )
+            table = strat.distances
+            if table is not None and (table.dtype != np.uint8 or table.shape != (len(orbits), (codes.size + 3) // 4)):
+                raise ValueError(f"orbit_distances has shape {table.shape}, not one row of "
+                                 f"{(codes.size + 3) // 4} bytes for each of the {len(orbits)} orbits")
         except (KeyError, ValueError, IndexError) as exc:
             raise StoreUnavailable(f"the compact arrays of n={n} are incomplete ({exc})", "incomplete") from None
         return strat

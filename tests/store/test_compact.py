@@ -80,3 +80,23 @@ def test_a_changed_array_byte_is_refused(compact_store, copy_store):
     with pytest.raises(StoreUnavailable) as e:
         open_store(path)
     assert e.value.kind == "sha256"
+
+
+def test_the_distance_table_is_stored_and_checked(compact_store, copy_store):
+    path, strats, info = compact_store
+    kinds = len(strats[5].states)
+    assert info["counts"]["5"]["rows"]["arrays"] == 8 + 2 * kinds + 1  # ... plus orbit_distances
+    with open_store(path) as store:
+        loaded = store.load(5)
+    assert loaded.distances.shape == (3, 66) and np.array_equal(loaded.distances, strats[5].distances)
+    bad = copy_store(path)
+    con = sqlite3.connect(bad)
+    try:  # one byte short a row: counts and sha256 are not checked (verify=False), the shape is
+        con.execute("UPDATE arrays SET shape = '3,65', data = substr(data, 1, 195) WHERE n = 5 AND name = 'orbit_distances'")
+        con.commit()
+    finally:
+        con.close()
+    with open_store(bad, verify=False) as store:
+        with pytest.raises(StoreUnavailable) as e:
+            store.load(5)
+    assert e.value.kind == "incomplete" and "orbit_distances has shape (3, 65)" in str(e.value)
