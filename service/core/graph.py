@@ -286,6 +286,14 @@ class Atlas(Search):
         """(S,) bool: strata whose points are not in convex position."""
         return internal_mask(self.codes, self.n)
 
+    def is_internal(self, index: int) -> bool:
+        """Whether stratum ``index`` is internal, from :attr:`internal` once it exists, else from
+        its own code (the whole mask takes 0.3 s at n = 7: not for one stratum's answer)."""
+        mask = self.__dict__.get("internal")
+        if mask is not None:
+            return bool(mask[index])
+        return bool(internal_mask(self.codes[index : index + 1], self.n)[0])
+
     # ---- states --------------------------------------------------------------------------
     def kinds(self) -> list[str]:
         return list(self.strat.states)

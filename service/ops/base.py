@@ -116,7 +116,7 @@ class ServiceBase:
             "signs": self._signs(code, atlas.n),
             "minus_count": code.bit_count(),
             "degree": atlas.degree(index),
-            "internal": bool(atlas.internal[index]),
+            "internal": atlas.is_internal(index),
             "witness": np.asarray(atlas.strat.witnesses[index]).tolist(),
             "states": self._states_of(atlas, index),
         }

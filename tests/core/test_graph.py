@@ -117,6 +117,14 @@ def test_internal_mask_matches_convex_position(atlases):
     assert internal_mask(np.array([0]), 3).tolist() == [False]
 
 
+def test_one_stratum_is_internal_without_the_whole_mask(atlases):
+    for n in (4, 5):
+        fresh = Atlas(atlases[n].strat)
+        flags = [fresh.is_internal(s) for s in range(fresh.n_strata)]
+        assert "internal" not in fresh.__dict__  # no mask built for single answers
+        assert flags == fresh.internal.tolist() and [fresh.is_internal(s) for s in range(fresh.n_strata)] == flags
+
+
 @settings(max_examples=60, deadline=None)
 @given(st.data())
 def test_shortest_matches_bfs(atlases, data):
