@@ -17,9 +17,10 @@
 private event loop. Plain ``def`` routes run right in that thread (:func:`run_sync`), and the
 answer's start and first body part reach the main loop in one hand-off. The request carries a
 :class:`~service.ops.deadline.WorkToken`: past ``request_timeout`` the client gets 504 and
-the work's next :func:`~service.ops.deadline.checkpoint` stops it; when the client disconnects, the work is stopped the same way and nothing is sent.
-With ``max_pending`` heavy requests queued or running, the next one is refused at once with 503
-and ``Retry-After`` (before its body is read).
+the work's next :func:`~service.ops.deadline.checkpoint` stops it; when the client disconnects,
+the work is stopped the same way and nothing is sent. With ``max_pending`` heavy requests queued
+or running, the next one is refused at once with 503 and ``Retry-After`` (before its body is
+read).
 """
 
 from __future__ import annotations
