@@ -184,16 +184,21 @@ class OrbitDistances:
             raise InvalidInput(f"n={self.n}: the distance table does not match the stratification")
         return nodes
 
+    def frame(self, stratum: int) -> tuple[int, int, tuple[int, ...]]:
+        """(o, s_o, x): the stratum's orbit, that orbit's source and the relabelling x taking
+        the stratum to it (in whose frame row o of the table reads distances to the stratum)."""
+        o = self._orbit[stratum]
+        s_o = self._source_list[o]
+        # act(x, t) = act(perm_t[x], rep) = act(perm_s, rep) = s_o
+        back = inverse(self._perm[stratum].tolist())
+        return o, s_o, tuple(back[k] for k in self._perm[s_o].tolist())
+
     def walk(self, source: int, target: int) -> tuple[list[int], tuple[int, ...]] | None:
         """(walk, x): the strata of a shortest walk from x.source to the source of target's
         orbit (``len(walk) - 1`` is the distance), x the relabelling taking target there; None
         when no path joins source and target."""
         codes = self._atlas._code_list
-        o = self._orbit[target]
-        s_o = self._source_list[o]
-        # x takes target to s_o: act(x, t) = act(perm_t[x], rep) = act(perm_s, rep)
-        back = inverse(self._perm[target].tolist())
-        x = tuple(back[k] for k in self._perm[s_o].tolist())
+        o, s_o, x = self.frame(target)
         c = int(self._act(x, np.asarray([codes[source]]))[0])
         w = bisect_left(codes, c)
         if w == len(codes) or codes[w] != c:

@@ -42,7 +42,6 @@ import numpy as np
 
 from .distances import UNREACHABLE
 from .errors import InvalidInput
-from .symmetry import inverse
 
 __all__ = ["MAX_MEMBERS", "orbit_state_path"]
 
@@ -64,11 +63,7 @@ def orbit_state_path(atlas, kind: str, source: int, target: int, rows) -> list[t
     members = order[starts[target] : starts[target + 1]]
     if members.size > MAX_MEMBERS:
         return None
-    o = dist._orbit[a]
-    s_o = dist._source_list[o]
-    # y takes a to s_o (as in OrbitDistances.path): d(a, m) = d(y.m, s_o)
-    back = inverse(dist._perm[a].tolist())
-    y = tuple(back[k] for k in dist._perm[s_o].tolist())
+    o, s_o, y = dist.frame(a)  # y takes a to s_o: d(a, m) = d(y.m, s_o)
     img = dist._act(y, atlas.codes[members])
     starts_at = np.searchsorted(atlas.codes, img)
     if (starts_at >= atlas.n_strata).any() or not np.array_equal(atlas.codes[starts_at], img):

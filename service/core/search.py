@@ -188,45 +188,6 @@ class Search:
         return None, expanded
 
     @staticmethod
-    def _descend(adj, source: int, near: set, h, edge_ok, blocked, step=None):
-        """(steps, expanded): a path of exactly h(source) steps to ``near`` through neighbours
-        lowering h by one each (the first in adjacency order), or (None, expanded).
-
-        h is a consistent lower bound, so such a path is a shortest one. A node is entered only
-        at depth h(source) - h(node), so one found to dead-end stays dead. ``step(v, r)``, when
-        given, says h(v) == r more cheaply."""
-        if source in near:
-            return [(source, -1)], 1
-        if step is None:
-            step = lambda v, r: h(v) == r  # noqa: E731
-        path = [(source, -1)]
-        rest = [h(source)]
-        todo = [iter(adj[source])]
-        dead = set()
-        expanded = 1
-        while todo:
-            r = rest[-1] - 1
-            for v, e in todo[-1]:
-                if v in dead or v in blocked or (edge_ok is not None and not edge_ok[e]):
-                    continue
-                if r == 0:
-                    if v in near:
-                        path.append((v, e))
-                        return path, expanded
-                    continue
-                if step(v, r):
-                    path.append((v, e))
-                    rest.append(r)
-                    todo.append(iter(adj[v]))
-                    expanded += 1
-                    break
-            else:
-                dead.add(path.pop()[0])
-                rest.pop()
-                todo.pop()
-        return None, expanded
-
-    @staticmethod
     def _check_ends(source_blocked: bool, targets, targets_blocked, what, whats):
         if targets.size == 0:
             raise NoPath("the target is empty", "empty-target", 0)
@@ -346,7 +307,7 @@ class Search:
         For kinds whose states are orbits of a group of relabellings (:data:`ORBIT_KINDS`,
         targets of at most 64 strata): with a per-orbit distance table, every point movable and
         nothing avoided, read off the table (:func:`~service.core.orbitpaths.orbit_state_path`);
-        otherwise the descent, then A*, with the bound of
+        otherwise one deepening budget, then A*, with the bound of
         :meth:`_orbit_bound` (at n = 7 the cyclic quotient has 171 228 states; a BFS visited
         most of them per query). Otherwise a bidirectional BFS: whole levels, the smaller
         frontier first; the first state reached from both sides closes a shortest path (every
