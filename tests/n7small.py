@@ -14,12 +14,13 @@ from __future__ import annotations
 import numpy as np
 
 from service.core import stratify
+from service.core.stratify import certified_edges
 from service.core.distances import distance_table
 from service.core.enumerate import flip_candidates
 from service.core.model import Stratification, Transported
 from service.core.signs import triples
 from service.core.states import compute_states
-from service.core.witness import WitnessPool, middle_point
+from service.core.witness import WitnessPool
 
 N = 7
 
@@ -44,7 +45,6 @@ def orbits_from_sigma(codes, rep, k: int) -> list[int]:
 
 def few_orbits(codes, rep, perm, pool: WitnessPool, k: int = 4) -> Stratification:
     """The compact Stratification of the first k orbits from sigma* (see the module doc)."""
-    T = triples(N)
     reps = orbits_from_sigma(codes, rep, k)
     idx = np.flatnonzero(np.isin(rep, reps))
     sub, srep, sperm = codes[idx], rep[idx], perm[idx]
@@ -52,24 +52,11 @@ def few_orbits(codes, rep, perm, pool: WitnessPool, k: int = 4) -> Stratificatio
     one = WitnessPool(N, R, {r: pool.pool[r] for r in reps})
     witnesses = Transported(np.stack([pool.pool[r][0] for r in reps]), np.searchsorted(R, srep), sperm.astype(np.int8))
     walls, refuted = stratify._rep_walls(codes, N, rep, perm, one, None)
-    wall_keys = np.asarray(sorted(r * len(T) + q for r, q in walls), dtype=np.int64)
-    wall_w = np.stack([walls[divmod(int(x), len(T))] for x in wall_keys])
-    wall_mid = np.asarray([middle_point(w, T[int(x) % len(T)]) for w, x in zip(wall_w, wall_keys)], dtype=np.int64)
-    refuted_keys = np.asarray(sorted(r * len(T) + q for r, q in refuted), dtype=np.int64)
     A, B, P = flip_candidates(sub, N)  # pairs inside the few orbits only
-    key = srep[A] * len(T) + stratify._source_positions(sperm[A], P, N)
-    have, which = stratify._lookup(wall_keys, key)
-    gone = stratify._lookup(refuted_keys, key)[0]
-    assert (have | gone).all(), "a flip is neither certified nor refuted"
-    A, B, P, which = A[have], B[have], P[have], which[have]
-    order = np.lexsort((B, A))
-    A, B, P, which = A[order], B[order], P[order], which[order]
-    edge_perm = sperm[A]
-    middle = np.argsort(edge_perm, axis=1)[np.arange(len(A)), wall_mid[which]].astype(np.int64)
-    edge_witness = Transported(wall_w, which, edge_perm.astype(np.int8))
+    A, B, P, middle, edge_witness, gone = certified_edges(sub, N, A, B, P, srep, sperm, walls, refuted)
     states = compute_states(sub, N, (codes[srep],))
     s = Stratification(N, "exact", sub, witnesses, A, B, P, middle, edge_witness, states, {})
-    s.extra.update(orbits=len(reps), refuted_flips=int(gone.sum()), wall_orbit_witnesses=int(len(wall_keys)),
+    s.extra.update(orbits=len(reps), refuted_flips=gone, wall_orbit_witnesses=len(edge_witness.base),
                    few_orbits=True)
     s.distances = distance_table(s)
     return s

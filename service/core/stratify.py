@@ -30,7 +30,7 @@ from .states import compute_states, orbit_labels, sn_generators
 from .witness import WitnessPool, check_strata, check_walls, find_wall, middle_point, sample_representatives
 
 __all__ = [
-    "build_stratification", "verify_stratification", "PAPER_TABLE1", "PAPER_TABLE2", "N_MAX", "PAPER_N_MAX", "COMPACT_N",
+    "build_stratification", "certified_edges", "verify_stratification", "PAPER_TABLE1", "PAPER_TABLE2", "N_MAX", "PAPER_N_MAX", "COMPACT_N",
 ]
 
 N_MAX = 7
@@ -49,6 +49,40 @@ PAPER_TABLE1 = {
 PAPER_TABLE2 = {3: (1, 2), 4: (2, 5), 5: (3, 23), 6: (20, 150)}
 
 Progress = Callable[[str, int, int], None]
+
+
+def certified_edges(codes, n: int, A, B, P, rep, perm, walls: dict, refuted: set):
+    """(A, B, P, middle, edge_witness, refuted): the flips among the candidates (A[e], B[e] one
+    sign apart at P[e]) whose wall is certified, sorted by (A, B), with the middle point of each
+    wall and its witness transported from the orbit representative's (a
+    :class:`~service.core.model.Transported`); ``refuted`` counts the flips a 4/5-point relation
+    forbids. ``walls``/``refuted`` are :func:`_rep_walls`'s, for the representatives ``rep``
+    (code of each stratum's, as ``rep[A]`` is indexed) with the group elements ``perm``. A flip
+    neither certified nor refuted is a WitnessError."""
+    T = triples(n)
+    wall_keys = np.asarray(sorted(r * len(T) + q for r, q in walls), dtype=np.int64)
+    wall_w = np.stack([walls[divmod(int(k), len(T))] for k in wall_keys]) if len(wall_keys) else np.zeros((0, n, 2), np.int64)
+    wall_mid = np.asarray([middle_point(w, T[int(k) % len(T)]) for w, k in zip(wall_w, wall_keys)], dtype=np.int64)
+    refuted_keys = np.asarray(sorted(r * len(T) + q for r, q in refuted), dtype=np.int64)
+    # stratum A[e] is act(perm[A[e]], rep); its wall at P[e] is the rep's wall at src[P[e]]
+    key = rep[A] * len(T) + _source_positions(perm[A], P, n)
+    have, which = _lookup(wall_keys, key)
+    gone = _lookup(refuted_keys, key)[0]
+    unsure = ~have & ~gone
+    if unsure.any():
+        e = int(np.nonzero(unsure)[0][0])
+        raise WitnessError(
+            f"n={n}: the wall between {to_string(decode_many(codes[[A[e]]], n)[0])} and "
+            f"{to_string(decode_many(codes[[B[e]]], n)[0])} is neither certified nor refuted"
+        )
+    A, B, P, which = A[have], B[have], P[have], which[have]
+    order = np.lexsort((B, A))
+    A, B, P, which = A[order], B[order], P[order], which[order]
+    edge_perm = perm[A]
+    # the wall witness of edge e is wall_w[which[e]][edge_perm[e]]: its middle is the point
+    # that edge_perm[e] sends to the representative wall's middle
+    middle = np.argsort(edge_perm, axis=1)[np.arange(len(A)), wall_mid[which]].astype(np.int64)
+    return A, B, P, middle, Transported(wall_w, which, edge_perm.astype(np.int8)), int(gone.sum())
 
 
 def build_stratification(
@@ -97,32 +131,10 @@ def build_stratification(
 
     walls, refuted = _rep_walls(codes, n, rep, perm, pool, progress)
     lap("wall witnesses")
-    T = triples(n)
-    wall_keys = np.asarray(sorted(r * len(T) + q for r, q in walls), dtype=np.int64)
-    wall_w = np.stack([walls[divmod(int(k), len(T))] for k in wall_keys]) if len(wall_keys) else np.zeros((0, n, 2), np.int64)
-    wall_mid = np.asarray([middle_point(w, T[int(k) % len(T)]) for w, k in zip(wall_w, wall_keys)], dtype=np.int64)
-    refuted_keys = np.asarray(sorted(r * len(T) + q for r, q in refuted), dtype=np.int64)
-    # stratum A[e] is act(perm[A[e]], rep); its wall at P[e] is the rep's wall at src[P[e]]
-    key = rep[A] * len(T) + _source_positions(perm[A], P, n)
-    have, which = _lookup(wall_keys, key)
-    gone = _lookup(refuted_keys, key)[0]
-    unsure = ~have & ~gone
-    if unsure.any():
-        e = int(np.nonzero(unsure)[0][0])
-        raise WitnessError(
-            f"n={n}: the wall between {to_string(decode_many(codes[[A[e]]], n)[0])} and "
-            f"{to_string(decode_many(codes[[B[e]]], n)[0])} is neither certified nor refuted"
-        )
-    if mode == "paper" and gone.any():
-        raise WitnessError(f"n={n}: the paper accepts {int(gone.sum())} walls that break a 4/5-point relation")
-    A, B, P, which = A[have], B[have], P[have], which[have]
-    order = np.lexsort((B, A))
-    A, B, P, which = A[order], B[order], P[order], which[order]
-    edge_perm = perm[A]
-    # the wall witness of edge e is wall_w[which[e]][edge_perm[e]]: its middle is the point
-    # that edge_perm[e] sends to the representative wall's middle
-    middle = np.argsort(edge_perm, axis=1)[np.arange(len(A)), wall_mid[which]].astype(np.int64)
-    edge_witness = Transported(wall_w, which, edge_perm.astype(np.int8))
+    A, B, P, middle, edge_witness, gone = certified_edges(codes, n, A, B, P, rep, perm, walls, refuted)
+    wall_orbits = len(edge_witness.base)
+    if mode == "paper" and gone:
+        raise WitnessError(f"n={n}: the paper accepts {gone} walls that break a 4/5-point relation")
     per_orbit = n >= COMPACT_N if compact is None else compact
     if not per_orbit:  # plain arrays, as they always were
         witnesses, edge_witness = np.asarray(witnesses), np.asarray(edge_witness)
@@ -131,9 +143,9 @@ def build_stratification(
     states = compute_states(codes, n, (sn_lab, rep, perm))
     lap("states")
     s = Stratification(n, mode, codes, witnesses, A, B, P, middle, edge_witness, states, timings)
-    s.extra["refuted_flips"] = int(gone.sum())
+    s.extra["refuted_flips"] = gone
     s.extra["orbits"] = int(len(reps))
-    s.extra["wall_orbit_witnesses"] = int(len(wall_keys))
+    s.extra["wall_orbit_witnesses"] = wall_orbits
     if mode == "exact" and n <= PAPER_N_MAX:
         s.extra["paper_missed"] = _paper_missed(s)
         s.extra["paper_adjacencies"] = len(A) - len(s.extra["paper_missed"])
