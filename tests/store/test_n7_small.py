@@ -6,8 +6,6 @@ states and state graphs of every kind, and lookups, all at n = 7."""
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import pytest
 
@@ -17,32 +15,18 @@ from service.core.signs import encode, to_string
 from service.store.read import open_store
 from service.store.verify import first_difference
 
-PG_URL = os.environ.get("CLOTHSTRATA_TEST_POSTGRES_URL")
+from postgres_db import empty_postgres
 
 
 @pytest.fixture(scope="module", params=["sqlite", "postgresql"])
 def url(request, store_path_small_n7, strata_small_n7, tmp_path_factory):
     if request.param == "sqlite":
         return str(store_path_small_n7)
-    if not PG_URL:
-        pytest.skip("CLOTHSTRATA_TEST_POSTGRES_URL is not set")
-    pytest.importorskip("psycopg")
-    from sqlalchemy import create_engine, text
-    from sqlalchemy.exc import OperationalError
-
     from service.store.build import write_store
 
-    engine = create_engine(PG_URL)
-    try:
-        with engine.begin() as conn:
-            conn.execute(text("DROP SCHEMA public CASCADE"))
-            conn.execute(text("CREATE SCHEMA public"))
-    except OperationalError as exc:
-        pytest.skip(f"no PostgreSQL server at {PG_URL}: {exc.orig}")
-    finally:
-        engine.dispose()
-    write_store(PG_URL, strata_small_n7, missed_dir=tmp_path_factory.mktemp("pg_small_n7"))
-    return PG_URL
+    pg = empty_postgres()
+    write_store(pg, strata_small_n7, missed_dir=tmp_path_factory.mktemp("pg_small_n7"))
+    return pg
 
 
 @pytest.fixture(scope="module")

@@ -5,32 +5,14 @@ Runs only when ``CLOTHSTRATA_TEST_POSTGRES_URL`` names a database the tests may 
 installed: ``pip install -e '.[postgres]'``); skipped otherwise.
 """
 
-import os
-
 import numpy as np
 import pytest
-
-URL = os.environ.get("CLOTHSTRATA_TEST_POSTGRES_URL")
+from postgres_db import empty_postgres
 
 
 @pytest.fixture(scope="module")
 def pg_url():
-    if not URL:
-        pytest.skip("CLOTHSTRATA_TEST_POSTGRES_URL is not set")
-    pytest.importorskip("psycopg")
-    from sqlalchemy import create_engine, text
-    from sqlalchemy.exc import OperationalError
-
-    engine = create_engine(URL)
-    try:
-        with engine.begin() as conn:
-            conn.execute(text("DROP SCHEMA public CASCADE"))
-            conn.execute(text("CREATE SCHEMA public"))
-    except OperationalError as exc:
-        pytest.skip(f"no PostgreSQL server at {URL}: {exc.orig}")
-    finally:
-        engine.dispose()
-    return URL
+    return empty_postgres()
 
 
 def test_migrations_match_models(pg_url):
