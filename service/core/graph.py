@@ -27,7 +27,7 @@ the Hamming distance to the target set as a consistent heuristic, BFS over a kin
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 from itertools import combinations
 from math import comb
 from typing import TYPE_CHECKING
@@ -79,16 +79,18 @@ def internal_mask(codes: np.ndarray, n: int) -> np.ndarray:
     """
     codes = np.asarray(codes, dtype=np.int64)
     out = np.zeros(codes.shape, dtype=bool)
-    if n < 4:
-        return out
-    pos = triple_index(n)
-    last = comb(n, 3) - 1  # triple position p is bit (last - p) of a code; a set bit is a '-'
-    for q in combinations(range(n), 4):  # the parity of each quad's 4 bits, on the codes directly
-        odd = np.zeros(codes.shape, dtype=np.int64)
-        for t in combinations(q, 3):
-            odd ^= codes >> (last - pos[t])
-        out |= (odd & 1).astype(bool)
+    for m in quad_masks(n):  # the parity of each quad's 4 bits, on the codes directly
+        out |= (np.bitwise_count(codes & m) & 1).astype(bool)
     return out
+
+
+@lru_cache(maxsize=None)
+def quad_masks(n: int) -> tuple[int, ...]:
+    """For each 4-point subset, the code bits of its 4 triples (a set bit is a ``-``): a
+    stratum is internal when some mask selects an odd number of set bits."""
+    pos = triple_index(n)
+    last = comb(n, 3) - 1  # triple position p is bit (last - p) of a code
+    return tuple(sum(1 << (last - pos[t]) for t in combinations(q, 3)) for q in combinations(range(n), 4))
 
 
 #: up to this many strata the adjacency is also kept as Python lists (fastest searches)
@@ -288,11 +290,12 @@ class Atlas(Search):
 
     def is_internal(self, index: int) -> bool:
         """Whether stratum ``index`` is internal, from :attr:`internal` once it exists, else from
-        its own code (the whole mask takes 0.3 s at n = 7: not for one stratum's answer)."""
+        its own code (the whole mask takes about 0.1 s at n = 7: not for one stratum's answer)."""
         mask = self.__dict__.get("internal")
         if mask is not None:
             return bool(mask[index])
-        return bool(internal_mask(self.codes[index : index + 1], self.n)[0])
+        code = self._code_list[index]
+        return any((code & m).bit_count() & 1 for m in quad_masks(self.n))
 
     # ---- states --------------------------------------------------------------------------
     def kinds(self) -> list[str]:
