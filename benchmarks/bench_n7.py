@@ -40,6 +40,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from service.core.graph import internal_mask  # noqa: E402
 from service.core.orientation import orientation_signs  # noqa: E402
 from service.core.signs import decode_many, encode_many, to_string, triples  # noqa: E402
 from service.core.symmetry import act_many  # noqa: E402
@@ -262,22 +263,57 @@ def table_against_search(svc, q7) -> None:
               f"({t[1] / t[0]:.1f}x); all {len(ends)} lengths equal (mean {np.mean(lengths[0]):.1f} {unit})")
 
 
+def _lengths_and_walks(svc, f, queries) -> tuple[float, float]:
+    """Mean answer length of ``f`` over the queries, and walks down the n = 7 distance table
+    per query (0 where the searches answer)."""
+    table = svc.atlas(7)._distances
+    walks = [0]
+    if table is not None:
+        descend = table._descend
+
+        def counted(*a, **k):
+            walks[0] += 1
+            return descend(*a, **k)
+
+        table._descend = counted
+    try:
+        total = sum(f(*args)["length"] for args in queries)
+    finally:
+        if table is not None:
+            del table._descend
+    return total / len(queries), walks[0] / len(queries)
+
+
 def latency(svc, rng, count: int, before_ref: str | None = None) -> None:
     ops = {"classify": svc.classify, "neighbours": svc.neighbors, "shortest": svc.shortest,
            "to an sn state": svc.shortest, "over cyclic": svc.shortest}
     q = {n: queries(svc, rng, n, count) for n in (6, 7)}
+    built = "internal" in svc.atlas(7).__dict__  # by the checks of step 2
     t0 = time.perf_counter()
-    for n in (6, 7):  # warm the per-n caches (internal mask, state indices, quotient graphs)
+    ops["classify"](*q[7]["classify"][0])
+    first = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    internal_mask(svc.atlas(7).codes, 7)
+    print(f"first n = 7 classify {first * 1e3:.1f} ms{' (internal mask already built)' if built else ''}; "
+          f"the internal mask of every n = 7 stratum, which one answer no longer builds: "
+          f"{time.perf_counter() - t1:.2f} s")
+    t0 = time.perf_counter()
+    for n in (6, 7):  # warm the per-n caches (state indices, quotient graphs)
         for row in ROWS:
             ops[row](*q[n][row][0])
     print(f"first calls (caches: state indices, the n = 7 cyclic quotient graph): {time.perf_counter() - t0:.2f} s")
-    print(f"{'':<22} {'n = 6':>8} {'n = 7':>8} {'n7/n6':>7}   (ms per query, n = 6 and n = 7 interleaved; target <= 2x)")
+    print(f"{'':<22} {'n = 6':>8} {'n = 7':>8} {'n7/n6':>7}   (ms per query, n = 6 and n = 7 interleaved; target <= 2x)"
+          "   mean length n = 6, n = 7; table walks per n = 7 query")
     for row in ROWS[:4] + tuple(r for r in q[6] if r not in ROWS) + ROWS[4:]:
         f = ops.get(row, svc.shortest)
         if row not in ROWS:
             f(*q[6][row][0]), f(*q[7][row][0])  # the kind's state index, once
         t6, t7 = timed_pair(f, q[6][row], q[7][row])
-        print(f"{row:<22} {t6:8.3f} {t7:8.3f} {t7 / t6:6.2f}x")
+        extra = ""
+        if f == svc.shortest:  # an untimed pass: path lengths, and the walks of the table
+            (l6, _), (l7, walks) = (_lengths_and_walks(svc, f, q[n][row]) for n in (6, 7))
+            extra = f"   {l6:5.1f} {l7:5.1f}  {walks:4.2f}"
+        print(f"{row:<22} {t6:8.3f} {t7:8.3f} {t7 / t6:6.2f}x{extra}")
     table_against_search(svc, q[7])
     if not before_ref:
         return
