@@ -411,9 +411,11 @@ class Search:
 
 
 #: target sets of up to this many strata go to :func:`~service.core.nearest.nearest_path` when
-#: the atlas has a distance table; larger ones (an S_7 orbit: up to 5040) have many members at
-#: the least Hamming distance, which the search reaches faster
-_NEAREST_MAX = 2048
+#: the atlas has a distance table; larger ones (an S_7 orbit: 720 to 5040, most n = 7
+#: gamma_mn_4 states: median 1008) have many members at the least Hamming distance, which the
+#: search reaches faster (bench_n7, to a gamma_mn_4 state: 0.175-0.183 ms with 512 here,
+#: 0.195-0.202 ms with 2048)
+_NEAREST_MAX = 512
 
 #: quotient graphs of up to this many arcs are kept as Python lists (about 72 bytes an arc)
 _LIST_ARCS = 400_000
