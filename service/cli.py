@@ -116,9 +116,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="worker processes (default: $CLOTHSTRATA_WORKERS, else one per CPU, at most 4)",
     )
     db(s)
-    from service.label.cli import add_label_parser
+    from service.label.cli import add_label_parser, add_simulate_parser
 
     add_label_parser(sub, db)
+    add_simulate_parser(sub, db)
     return p
 
 
@@ -363,7 +364,14 @@ def _cmd_label(args) -> int:
     return cmd_label(args)
 
 
-_COMMANDS = {"build": _cmd_build, "tables": _cmd_tables, "export": _cmd_export, "serve": _cmd_serve, "label": _cmd_label}
+def _cmd_simulate(args) -> int:
+    from service.label.cli import cmd_simulate
+
+    return cmd_simulate(args)
+
+
+_COMMANDS = {"build": _cmd_build, "tables": _cmd_tables, "export": _cmd_export, "serve": _cmd_serve, "label": _cmd_label,
+             "simulate": _cmd_simulate}
 
 
 def _fail(message: str, status: int) -> int:

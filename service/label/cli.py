@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-__all__ = ["add_label_parser", "cmd_label"]
+__all__ = ["add_label_parser", "cmd_label", "add_simulate_parser", "cmd_simulate"]
 
 
 def _corners(text: str):
@@ -50,4 +50,60 @@ def cmd_label(args) -> int:
     )
     if not args.quiet:
         print(f"wrote {info['rows']} rows to {info['out']} ({info['units']} units labelled now)")
+    return 0
+
+
+def _scenarios(text: str) -> list[str]:
+    from .simulate import check_scenarios
+    from ..core.errors import InvalidInput
+
+    try:
+        return check_scenarios(text)
+    except InvalidInput as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _positive(what: str, low: int = 1, high: int | None = None):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{what} must be an integer; got {text!r}") from None
+        if value < low or (high is not None and value > high):
+            raise argparse.ArgumentTypeError(f"{what} must be from {low} to {high}; got {value}" if high
+                                             else f"{what} must be >= {low}; got {value}")
+        return value
+
+    return parse
+
+
+def add_simulate_parser(sub, db) -> None:
+    """Add ``simulate`` to the subcommands (``db`` adds --database-url)."""
+    sp = sub.add_parser("simulate", help="simulate cloth poses, render depth images and label them into a Parquet file")
+    sp.add_argument("--scenario", type=_scenarios, required=True, metavar="drop|corner-fold|half-fold|diagonal-fold|flip|crumple[,...]",
+                    help="scenarios, comma-separated; episode e runs the (e mod count)-th")
+    sp.add_argument("--episodes", type=_positive("episodes"), required=True, metavar="N")
+    sp.add_argument("--seed", type=_positive("seed", 0), default=0, metavar="S")
+    sp.add_argument("--size", type=_positive("size (pixels)", 1, 1024), default=64, metavar="PX", help="image side in pixels (default 64)")
+    sp.add_argument("--out", required=True, metavar="FILE.parquet")
+    sp.add_argument("--frames", type=_positive("frames"), default=None, metavar="K",
+                    help="a pose every K simulation steps (default: the settled pose of each episode)")
+    sp.add_argument("--kind", default="sn", help="state kind of labels, counts and zones (default sn)")
+    sp.add_argument("--side", type=float, default=None, metavar="METRES", help="the camera window's side (default 0.8)")
+    sp.add_argument("--workers", type=int, default=None, help="processes or Dask workers (default: CPU count)")
+    sp.add_argument("--scheduler", default=None, metavar="ADDRESS|local",
+                    help="run on a Dask distributed scheduler, or a local Dask cluster (default: a process pool)")
+    sp.add_argument("--quiet", action="store_true", help="no progress bar")
+    db(sp)
+
+
+def cmd_simulate(args) -> int:
+    from .simulate import simulate
+
+    info = simulate(args.scenario, args.episodes, args.out, seed=args.seed, size=args.size, frames=args.frames,
+                    kind=args.kind, side=args.side, workers=args.workers, scheduler=args.scheduler,
+                    database_url=args.database_url, progress=not args.quiet)
+    if not args.quiet:
+        print(f"wrote {info['rows']} poses of {info['episodes']} episodes to {info['out']}"
+              + (f"; {info['unsettled']} did not settle (marked settled = false)" if info["unsettled"] else ""))
     return 0

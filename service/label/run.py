@@ -35,7 +35,7 @@ from ..core.orientation import orientation_signs
 from ..core.signs import to_string
 from ..io.meshes import MeshData
 
-__all__ = ["COLUMNS", "Frames", "read_frames", "label", "label_unit", "units"]
+__all__ = ["COLUMNS", "Frames", "read_frames", "label", "label_unit", "frame_rows", "run_units", "units"]
 
 COLUMNS = ["source", "frame", "kind", "m", "corner_signs", "labels", "counts", "on_wall", "binned", "method", "corners"]
 _TRAJECTORY_KEYS = ("vertices", "frames", "positions", "trajectory")
@@ -113,6 +113,27 @@ def _service(database_url):
     return _SERVICE[database_url]
 
 
+def frame_rows(svc, md: MeshData, corners, kinds: Sequence[str], ms: Sequence[int], tolerance: float, up, row_format,
+               samples: int, seed: int) -> tuple[list[dict], dict]:
+    """The label rows of one mesh (one per kind and m, without ``source`` and ``frame``), and the
+    first distribution answer (its ``zones`` are those of kinds[0] when ms[0] is 5)."""
+    rows, first = [], None
+    for kind in kinds:
+        for m in ms:
+            d = svc.mesh_distribution(md, corners, kind=kind, m=m, tolerance=tolerance, up=up, row_format=row_format,
+                                      samples=samples if m == 7 else None, seed=seed)
+            if first is None:
+                plane = project(md.vertices, None, up, row_format)
+                corner_signs = to_string(orientation_signs(plane[np.asarray(d["corners"])]))
+                first = d
+            rows.append({
+                "kind": kind, "m": m, "corner_signs": corner_signs,
+                "labels": d["labels"], "counts": d["counts"], "on_wall": int(d["on_wall_count"]),
+                "binned": int(d["binned"]), "method": d["method"], "corners": d["corners"],
+            })
+    return rows, first
+
+
 def label_unit(database_url, source: str, lo: int, hi: int, kinds: Sequence[str], ms: Sequence[int],
                corners, tolerance: float, up, row_format, samples: int) -> list[dict]:
     """The rows of frames lo..hi-1 of one source (what a worker runs)."""
@@ -122,22 +143,9 @@ def label_unit(database_url, source: str, lo: int, hi: int, kinds: Sequence[str]
         corners = "auto"  # the file names none: from the faces
     rows = []
     for t in range(lo, hi):
-        pos = fr.positions[t]
-        md = MeshData(pos, fr.faces, fr.corners, fr.rest_vertices, source)
-        first = True
-        for kind in kinds:
-            for m in ms:
-                d = svc.mesh_distribution(md, corners, kind=kind, m=m, tolerance=tolerance, up=up, row_format=row_format,
-                                          samples=samples if m == 7 else None, seed=t)
-                if first:
-                    plane = project(pos, None, up, row_format)
-                    corner_signs = to_string(orientation_signs(plane[np.asarray(d["corners"])]))
-                    first = False
-                rows.append({
-                    "source": source, "frame": t, "kind": kind, "m": m, "corner_signs": corner_signs,
-                    "labels": d["labels"], "counts": d["counts"], "on_wall": int(d["on_wall_count"]),
-                    "binned": int(d["binned"]), "method": d["method"], "corners": d["corners"],
-                })
+        md = MeshData(fr.positions[t], fr.faces, fr.corners, fr.rest_vertices, source)
+        got, _ = frame_rows(svc, md, corners, kinds, ms, tolerance, up, row_format, samples, t)
+        rows += [{"source": source, "frame": t, **r} for r in got]
     return rows
 
 
@@ -218,16 +226,8 @@ def label(
         bar.update(1)
 
     try:
-        if scheduler is None and (workers or os.cpu_count() or 1) == 1:
-            for unit in todo:
-                save(unit, label_unit(url, *unit, *args))
-        elif scheduler is None:
-            with ProcessPoolExecutor(max_workers=workers or os.cpu_count()) as pool:
-                futures = {pool.submit(label_unit, url, *unit, *args): unit for unit in todo}
-                for f in as_completed(futures):
-                    save(futures[f], f.result())
-        else:
-            _run_dask(scheduler, workers, todo, url, args, save)
+        run_units(label_unit, [(url, *unit, *args) for unit in todo], workers, scheduler,
+                  lambda i, rows: save(todo[i], rows))
     finally:
         bar.close()
     tables = [pq.read_table(p) for p in sorted(parts.glob("*.parquet"))]
@@ -244,7 +244,26 @@ def label(
     return {"units": len(todo), "rows": len(order), "out": str(out_path)}
 
 
-def _run_dask(scheduler: str, workers, todo, url, args, save) -> None:
+def run_units(fn, calls: Sequence[tuple], workers: int | None, scheduler: str | None, done) -> None:
+    """``fn(*calls[i])`` for every i, calling ``done(i, result)`` in this process as each finishes.
+
+    ``scheduler``: None for a local process pool of ``workers`` processes (default: the CPU
+    count; 1 runs in this process), ``"local"`` for a Dask ``LocalCluster`` of ``workers``, or
+    the address of a running Dask scheduler. ``fn`` must be importable by the workers.
+    """
+    if scheduler is None and (workers or os.cpu_count() or 1) == 1:
+        for i, call in enumerate(calls):
+            done(i, fn(*call))
+    elif scheduler is None:
+        with ProcessPoolExecutor(max_workers=min(workers or os.cpu_count() or 1, max(1, len(calls)))) as pool:
+            futures = {pool.submit(fn, *call): i for i, call in enumerate(calls)}
+            for f in as_completed(futures):
+                done(futures[f], f.result())
+    else:
+        _run_dask(fn, calls, scheduler, workers, done)
+
+
+def _run_dask(fn, calls, scheduler: str, workers, done) -> None:
     try:
         from dask.distributed import Client, LocalCluster, as_completed as dask_completed
     except ImportError:
@@ -257,9 +276,9 @@ def _run_dask(scheduler: str, workers, todo, url, args, save) -> None:
     else:
         client = Client(scheduler)
     try:
-        futures = {client.submit(label_unit, url, *unit, *args, pure=False): unit for unit in todo}
+        futures = {client.submit(fn, *call, pure=False): i for i, call in enumerate(calls)}
         for f in dask_completed(list(futures)):
-            save(futures[f], f.result())
+            done(futures[f], f.result())
     finally:
         client.close()
         if cluster is not None:
