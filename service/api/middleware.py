@@ -28,6 +28,7 @@ from typing import Callable
 
 from .logs import ACCESS, REQUEST_ID
 from .offload import replay, send_problem
+from .problems import OUT_OF_SPACE, out_of_space
 
 __all__ = ["RequestContext", "ApiKeyGate", "FastPath", "SECURITY_HEADERS", "OPEN_PATHS"]
 
@@ -96,6 +97,11 @@ class RequestContext:
         try:
             await self.app(scope, receive, send_with_headers)
         except Exception as exc:
+            if out_of_space(exc):  # not a bug: one line, no traceback, and a 507
+                log.warning("out of space on %s %s: %s", scope["method"], scope["path"], exc)
+                if status == 0:
+                    await send_problem(scope, send_with_headers, "insufficient-storage", OUT_OF_SPACE)
+                return
             log.error("unhandled error on %s %s: %s: %s", scope["method"], scope["path"], type(exc).__name__, exc,
                       exc_info=exc)
             if status == 0:

@@ -37,6 +37,8 @@ __all__ = [
     "store_problem",
     "store_reason",
     "deadline_response",
+    "out_of_space",
+    "OUT_OF_SPACE",
 ]
 
 log = logging.getLogger("clothstrata.api")
@@ -166,6 +168,20 @@ PROBLEMS = {
             "and was stopped: split it into smaller requests.",
         ),
         ProblemType("docs-unavailable", 503, "Docs unavailable", "The Swagger UI / ReDoc assets are not installed (the fastapi-offline package)."),
+        ProblemType(
+            "insufficient-storage",
+            507,
+            "Server out of space",
+            "The server's disk (its temporary directory) is full: nothing was wrong with the request; "
+            "retry later or tell the operator.",
+        ),
+        ProblemType(
+            "shutting-down",
+            503,
+            "Server shutting down",
+            "The server was stopping and could not finish this request within its drain time: retry it "
+            "(another instance, or this one once restarted, will answer).",
+        ),
         ProblemType("internal-error", 500, "Internal error", "A bug: the server logged it."),
     ]
 }
@@ -319,8 +335,22 @@ def install_handlers(app: FastAPI) -> None:
 
     @app.exception_handler(Exception)
     async def _bug(request: Request, exc: Exception):
+        if out_of_space(exc):
+            log.warning("out of space on %s %s: %s", request.method, request.url.path, exc)
+            return problem_response(request, "insufficient-storage", OUT_OF_SPACE)
         log.error("unhandled error on %s %s", request.method, request.url.path, exc_info=exc)
         return problem_response(request, "internal-error", f"{type(exc).__name__}: the server logged it")
+
+
+#: the detail of a 507
+OUT_OF_SPACE = "the server is out of disk space (its temporary directory is full); retry later"
+
+
+def out_of_space(exc: BaseException) -> bool:
+    """An OSError of a full disk or quota (ENOSPC, EDQUOT)."""
+    import errno
+
+    return isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, getattr(errno, "EDQUOT", errno.ENOSPC))
 
 
 def deadline_response(scope) -> JSONResponse:

@@ -10,6 +10,7 @@ __all__ = [
     "NotAStratum",
     "NoPath",
     "NoPlan",
+    "PayloadTooLarge",
 ]
 
 
@@ -66,3 +67,7 @@ class NoPlan(ClothstrataError):
     def __init__(self, message: str, reason: str):
         super().__init__(message)
         self.reason = reason
+
+
+class PayloadTooLarge(ClothstrataError):
+    """A request beyond the documented limits (vertices, points, configurations, file sizes)."""

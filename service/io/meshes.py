@@ -11,6 +11,12 @@ that no face uses, when there are faces). A file that stores
 vertices per face corner (duplicated along texture seams) keeps its duplicates; its boundary
 then has several loops and ``corners: "auto"`` says so. STL has no shared vertices at all
 (a triangle soup), so its vertices are merged by exact position (first occurrence order).
+
+Files are read under ``max_vertices`` (the caller's limit; :data:`DEFAULT_MAX_VERTICES` by
+default): ``.npy`` and ``.npz`` headers are checked before any array is inflated
+(:mod:`service.io.arrays`), PLY and OFF headers before trimesh believes their counts
+(:mod:`service.io.declared`), a GLB's textures are not decoded and its instances are counted
+before they are concatenated. Beyond the limit: :class:`~service.core.errors.PayloadTooLarge`.
 """
 
 from __future__ import annotations
@@ -22,9 +28,17 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..core.errors import InvalidInput
+from ..core.errors import InvalidInput, PayloadTooLarge
+from .arrays import read_npy, read_npz
+from .declared import FACES_PER_VERTEX, check_declared
 
-__all__ = ["MeshData", "FORMATS", "MEDIA_TYPES", "format_of", "read_mesh"]
+__all__ = ["MeshData", "FORMATS", "MEDIA_TYPES", "format_of", "read_mesh", "DEFAULT_MAX_VERTICES"]
+
+#: the vertex limit of :func:`read_mesh` when the caller gives none
+DEFAULT_MAX_VERTICES = 10_000_000
+#: an .npz array besides the mesh's own is kept (in ``MeshData.extra``) up to this size; larger
+#: ones are not inflated
+EXTRA_BYTES = 1 << 20
 
 #: formats read by trimesh, and by numpy
 TRIMESH_FORMATS = ("obj", "ply", "stl", "off", "glb")
@@ -103,12 +117,60 @@ def _arrays(data: Mapping[str, Any], source: str) -> MeshData:
     )
 
 
-def _from_trimesh(mesh, source: str, fmt: str | None = None) -> MeshData:
+def _array_check(source: str, max_vertices: int):
+    """check(name, shape, dtype) of an .npz/.npy member's header (see :mod:`service.io.arrays`)."""
+
+    def check(name: str, shape: tuple, dtype: np.dtype) -> bool:
+        size = int(np.prod(shape, dtype=object)) if shape else 1
+        if name in ("vertices", "rest_vertices"):
+            if dtype.kind not in "iuf":
+                raise InvalidInput(f"{source}: {name!r} must hold numbers; got {dtype}")
+            rows = shape[0] if shape else 1
+            if rows > max_vertices:
+                raise PayloadTooLarge(f"{source}: {name!r} has {rows:,} rows; a mesh has at most {max_vertices:,} vertices")
+            if size > 4 * max(rows, 1):
+                raise InvalidInput(f"{source}: {name!r} must be rows of 2, 3 or 4 numbers; got shape {list(shape)}")
+            return True
+        if name in ("faces", "corners"):
+            if dtype.kind not in "iu":
+                raise InvalidInput(f"{source}: {name!r} must hold integers; got {dtype}")
+            most = 3 * FACES_PER_VERTEX * max_vertices if name == "faces" else 16
+            if size > most:
+                raise PayloadTooLarge(f"{source}: {name!r} has {size:,} entries; at most {most:,} are read")
+            return True
+        return size * dtype.itemsize <= EXTRA_BYTES  # another array: kept when small, else never inflated
+
+    return check
+
+
+def _max_bytes(max_vertices: int) -> int:
+    """The most array bytes one .npz may inflate: vertices and rest layout (4 float64 a row),
+    faces (int64), and the small extras."""
+    return 8 * (2 * 4 + 3 * FACES_PER_VERTEX) * max_vertices + 16 * EXTRA_BYTES
+
+
+def _instances(scene) -> int:
+    """Vertices of a scene once every node's instance of its geometry is placed."""
+    total = 0
+    for node in scene.graph.nodes_geometry:
+        _, name = scene.graph[node]
+        g = scene.geometry.get(name)
+        total += len(getattr(g, "vertices", ()))
+    return total
+
+
+def _from_trimesh(mesh, source: str, fmt: str | None = None, max_vertices: int = DEFAULT_MAX_VERTICES) -> MeshData:
     import trimesh
 
     if isinstance(mesh, trimesh.Scene):
         if not mesh.geometry:
             raise InvalidInput(f"{source}: the file holds no geometry")
+        placed = _instances(mesh)
+        if placed > max_vertices:
+            raise PayloadTooLarge(
+                f"{source}: the scene places {placed:,} vertices (its geometry instanced by its nodes); "
+                f"a mesh has at most {max_vertices:,}"
+            )
         mesh = mesh.to_mesh() if hasattr(mesh, "to_mesh") else mesh.dump(concatenate=True)
     if isinstance(mesh, trimesh.PointCloud):  # vertices without faces
         return MeshData(np.asarray(mesh.vertices, dtype=np.float64), None, None, None, source)
@@ -131,9 +193,13 @@ def _merge_exact(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return v[first[order]], rank[inverse.reshape(-1)]
 
 
-def read_mesh(source, format: str | None = None, name: str | None = None) -> MeshData:
+def read_mesh(source, format: str | None = None, name: str | None = None, max_vertices: int | None = None) -> MeshData:
     """A :class:`MeshData` from a path, bytes or a file object (with ``format`` or ``name``),
-    a ``trimesh.Trimesh``, a mapping of arrays, an (N, 2|3) array, or a MeshData."""
+    a ``trimesh.Trimesh``, a mapping of arrays, an (N, 2|3) array, or a MeshData.
+
+    Files declaring more than ``max_vertices`` vertices (default :data:`DEFAULT_MAX_VERTICES`)
+    are refused (:class:`~service.core.errors.PayloadTooLarge`) before they are inflated."""
+    limit = DEFAULT_MAX_VERTICES if max_vertices is None else int(max_vertices)
     if isinstance(source, MeshData):
         return source
     if isinstance(source, (str, Path)):
@@ -141,13 +207,13 @@ def read_mesh(source, format: str | None = None, name: str | None = None) -> Mes
         if not path.is_file():
             raise InvalidInput(f"no such mesh file: {path}")
         fmt = format or format_of(path.name)
-        return _read_bytes(path.read_bytes(), fmt, str(path))
+        return _read_bytes(path.read_bytes(), fmt, str(path), limit)
     if isinstance(source, (bytes, bytearray, memoryview)):
         fmt = format or format_of(name)
-        return _read_bytes(bytes(source), fmt, name or f"<{fmt} body>")
+        return _read_bytes(bytes(source), fmt, name or f"<{fmt} body>", limit)
     if hasattr(source, "read"):
         fmt = format or format_of(name or getattr(source, "name", None))
-        return _read_bytes(source.read(), fmt, name or getattr(source, "name", f"<{fmt} file>"))
+        return _read_bytes(source.read(), fmt, name or getattr(source, "name", f"<{fmt} file>"), limit)
     if isinstance(source, Mapping) or type(source).__name__ == "NpzFile":
         return _arrays(source, name or "<arrays>")
     if type(source).__module__.startswith("trimesh"):
@@ -158,31 +224,27 @@ def read_mesh(source, format: str | None = None, name: str | None = None) -> Mes
     raise InvalidInput(f"cannot read a mesh from a {type(source).__name__}")
 
 
-def _read_bytes(data: bytes, fmt: str, source: str) -> MeshData:
+def _read_bytes(data: bytes, fmt: str, source: str, max_vertices: int = DEFAULT_MAX_VERTICES) -> MeshData:
     if fmt not in FORMATS:
         raise InvalidInput(f"unknown mesh format {fmt!r}; formats: {', '.join(FORMATS)}")
     if not data:
         raise InvalidInput(f"{source}: the file is empty")
-    if fmt in ("npz", "npy"):
-        try:
-            loaded = np.load(io.BytesIO(data), allow_pickle=False)
-        except Exception as exc:
-            raise InvalidInput(f"{source}: not a readable .{fmt} file ({type(exc).__name__}: {exc})") from None
-        if fmt == "npy":
-            if not isinstance(loaded, np.ndarray):
-                raise InvalidInput(f"{source}: not a .npy array")
-            return _arrays({"vertices": loaded}, source)
-        if not hasattr(loaded, "files"):
-            raise InvalidInput(f"{source}: not an .npz archive")
-        with loaded:
-            return _arrays({k: loaded[k] for k in loaded.files}, source)
+    check = _array_check(source, max_vertices)
+    if fmt == "npy":
+        return _arrays({"vertices": read_npy(data, source, check, _max_bytes(max_vertices))}, source)
+    if fmt == "npz":
+        return _arrays(read_npz(data, source, check, _max_bytes(max_vertices)), source)
+    check_declared(data, fmt, source, max_vertices)
     import trimesh
 
+    options = {"skip_materials": True} if fmt == "glb" else {}  # textures are never decoded
     try:
-        mesh = trimesh.load(io.BytesIO(data), file_type=fmt, process=False)
+        mesh = trimesh.load(io.BytesIO(data), file_type=fmt, process=False, **options)
     except Exception as exc:  # trimesh raises many kinds on a damaged file
         raise InvalidInput(f"{source}: not a readable {fmt.upper()} file ({type(exc).__name__}: {exc})") from None
-    out = _from_trimesh(mesh, source, fmt)
+    out = _from_trimesh(mesh, source, fmt, max_vertices)
     if out.vertices.shape[0] == 0:
         raise InvalidInput(f"{source}: no vertices could be read as {fmt.upper()}")
+    if out.vertices.shape[0] > max_vertices:
+        raise PayloadTooLarge(f"{source}: {out.vertices.shape[0]:,} vertices; a mesh has at most {max_vertices:,}")
     return out

@@ -10,7 +10,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..core.chirotope import find_violation
-from ..core.errors import ClothstrataError, InvalidInput, NotRealisable
+from ..core.errors import ClothstrataError, InvalidInput, NotRealisable, PayloadTooLarge
 from ..core.graph import Atlas, NotAStratum, link_sub_atlases
 from ..core.model import KIND_DESCRIPTIONS, Stratification
 from ..core.signs import encode, from_string, n_from_length, triples
@@ -20,10 +20,6 @@ __all__ = ["ServiceBase", "Limits", "NotStored", "PayloadTooLarge", "describe_ki
 
 class NotStored(ClothstrataError, LookupError):
     """The store holds no stratification for this n (or no such stratum)."""
-
-
-class PayloadTooLarge(ClothstrataError):
-    """A request beyond the documented limits (vertices, points, configurations)."""
 
 
 @dataclass(frozen=True)

@@ -57,13 +57,12 @@ class MeshOps(ServiceBase):
             raise InvalidInput(f"a mesh needs the 4 corners and at least one more vertex; got {v.shape[0]}")
         return project(v, normal, up), plane_warnings(v, up, normal)
 
-    @staticmethod
-    def _mesh_data(vertices, faces=None) -> MeshData:
+    def _mesh_data(self, vertices, faces=None) -> MeshData:
         """Arrays as they are; a path, bytes, a trimesh.Trimesh, a mapping or MeshData read."""
         if isinstance(vertices, np.ndarray) or (isinstance(vertices, (list, tuple)) and not isinstance(vertices, str)):
             return MeshData(vertices if isinstance(vertices, np.ndarray) else np.asarray(vertices, dtype=np.float64),
                             None if faces is None else np.asarray(faces))
-        md = read_mesh(vertices)
+        md = read_mesh(vertices, max_vertices=self.limits.max_vertices)
         if faces is not None:
             md.faces = np.asarray(faces)
         return md

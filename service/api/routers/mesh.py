@@ -333,7 +333,7 @@ _FILE_BODY = {
 def _file_distribution(svc, data: bytes, fmt: str, name: str, fields: dict):
     from ...io import read_mesh
 
-    mesh = read_mesh(data, format=fmt, name=name)
+    mesh = read_mesh(data, format=fmt, name=name, max_vertices=svc.limits.max_vertices)
     corners = fields.pop("corners", None)
     if isinstance(corners, str):
         text = corners.strip()
@@ -362,7 +362,9 @@ async def mesh_distribution_file(request: Request, svc: ServiceDep):
 
     media_type = request.headers.get("content-type", "").split(";")[0].strip().lower()
     if media_type == "multipart/form-data":
-        form = await request.form()
+        from ..multipart import read_form
+
+        form = await read_form(request, request.app.state.settings.max_body_bytes)
         upload = form.get("file")
         if upload is None or isinstance(upload, str):
             raise _invalid(("file",), "a multipart body needs a part named `file` holding the mesh file", "missing")
