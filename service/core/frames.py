@@ -46,8 +46,10 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import InvalidInput
+from .orientation import exact_values
 
 __all__ = [
+    "exact_plane",
     "AXES",
     "ROW_FORMATS",
     "check_up",
@@ -117,7 +119,13 @@ def plane_basis(frame) -> np.ndarray:
 
 def rows_to_points(rows, row_format=None) -> np.ndarray:
     """(..., N, 2|3) float64 points from rows of 2, 3 or (with ``row_format="xyzw"``) 4 numbers."""
-    p = np.asarray(rows, dtype=np.float64) if not isinstance(rows, np.ndarray) else rows.astype(np.float64, copy=False)
+    try:
+        p = np.asarray(rows, dtype=np.float64) if not isinstance(rows, np.ndarray) else rows.astype(np.float64, copy=False)
+    except OverflowError:  # a Python int beyond the float range
+        raise InvalidInput(
+            "a coordinate is beyond the float range (|v| > 1.8e308): scale the points down "
+            "(orientation_signs takes integers of any size)"
+        ) from None
     if p.ndim < 2:
         raise InvalidInput(f"points must be rows of numbers, shape (N, 2), (N, 3) or (N, 4); got shape {list(p.shape)}")
     width = p.shape[-1]
@@ -160,6 +168,43 @@ def to_plane(rows, up=None, normal=None, row_format=None) -> np.ndarray:
         return out
     basis = plane_basis(frame)
     return np.stack([p @ basis[0], p @ basis[1]], axis=-1)
+
+
+def exact_plane(rows, up=None, normal=None, row_format=None) -> np.ndarray | None:
+    """Table coordinates holding exactly the numbers given, or None when float64 holds them
+    (then :func:`to_plane` is exact already for an axis frame).
+
+    For integer rows beyond 2**53 (any integer dtype, Python ints of any size, or floats mixed
+    with them), an axis frame selects and negates coordinates exactly (an integer or object
+    array); a ``normal`` that is no axis would round them, so it is refused.
+    """
+    p = exact_values(rows)
+    if p.dtype.kind == "f":
+        return None
+    if p.dtype.kind in "iu":
+        if not p.size or (-(2**53) <= int(p.min()) and int(p.max()) <= 2**53):
+            return None
+        p = p.astype(object)
+    if p.ndim < 2:
+        return None  # rows_to_points says what is wrong
+    width = p.shape[-1]
+    if row_format == "xyzw" and width == 4:
+        p, width = p[..., :3], 3
+    frame = check_up(up, normal)
+    if width == 2:
+        return p if (normal is None and frame == "z") else None
+    if width != 3:
+        return None
+    if not isinstance(frame, str):
+        raise InvalidInput(
+            "integer coordinates beyond 2**53 cannot be projected along a normal that is no axis without "
+            "rounding: give up (an axis) or 2D points, or scale the integers down"
+        )
+    (cu, su), (cv, sv) = AXES[frame]
+    out = np.empty(p.shape[:-1] + (2,), dtype=object)
+    out[..., 0] = p[..., cu] if su > 0 else -p[..., cu]
+    out[..., 1] = p[..., cv] if sv > 0 else -p[..., cv]
+    return out
 
 
 def _fmt(x: float) -> str:

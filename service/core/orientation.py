@@ -7,7 +7,10 @@ triple (near-degenerate, overflowing or underflowing) is recomputed exactly from
 given by :func:`service.core.exact.exact_signs`: vectorised, with no rational arithmetic, after
 scaling each triple by an exact power of two (so subnormal points or points near 1e300 cost
 about what ordinary ones do). Integer input with |coordinate| < 2**30 is computed exactly in
-int64 (no product overflows); larger integers go through Python integers.
+int64 (no product overflows); larger integers (any integer dtype, uint64 beyond 2**63, Python
+ints of any size) go through Python integers. A list mixing floats with integers that float64
+cannot hold (|v| > 2**53) is not rounded: it is computed in exact rationals
+(:func:`exact_values`).
 
 >>> orientation_signs([[0, 0], [1, 0], [0, 1]]).tolist()
 [1]
@@ -34,6 +37,7 @@ __all__ = [
     "coincident_pairs",
     "near_walls",
     "integer_signs",
+    "exact_values",
     "CCW_ERRBOUND_A",
 ]
 
@@ -43,6 +47,8 @@ CCW_ERRBOUND_A = (3.0 + 16.0 * _EPS) * _EPS
 # below this, products may have underflowed and the relative bound no longer holds
 _TINY = 2.0**-400
 _INT_SAFE = 2**30
+#: integers of larger magnitude may not be float64 numbers
+_F64_INT = 2**53
 _BLOCK = 16384  # triples per block of the float filter: its temporaries stay in cache
 
 
@@ -52,10 +58,48 @@ def _index_arrays(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return t[:, 0].copy(), t[:, 1].copy(), t[:, 2].copy()
 
 
-def _as_points(points) -> np.ndarray:
-    p = np.asarray(points)
-    if p.dtype == object or p.dtype.kind not in "iuf":
+def exact_values(values) -> np.ndarray:
+    """``values`` (numbers, nested lists or an array) as an array holding exactly the numbers
+    given: the array itself when its dtype holds them (float64, any integer dtype); an object
+    array of Python ints when integers exceed every dtype; an object array of ``Fraction`` values
+    when floats are mixed with integers beyond 2**53 (which float64 would round). Raises
+    InvalidInput for anything that is not a number (booleans included)."""
+    p = values if isinstance(values, np.ndarray) else np.asarray(values)
+    if p.dtype == object:
+        return _exact_objects(p)
+    if p.dtype.kind not in "iuf":
         raise InvalidInput("points must be numbers")
+    if p.dtype.kind == "f" and not isinstance(values, np.ndarray) and p.size:
+        with np.errstate(invalid="ignore"):
+            big = float(np.abs(p).max()) >= _F64_INT  # NaN: False; the common case stops here
+        if big:
+            raw = np.asarray(values, dtype=object)
+            if any(type(v) is int and abs(v) > _F64_INT for v in raw.reshape(-1).tolist()):
+                return _exact_objects(raw)
+    return p
+
+
+def _exact_objects(p: np.ndarray) -> np.ndarray:
+    from fractions import Fraction
+
+    flat = p.reshape(-1).tolist()
+    ints = True
+    for v in flat:
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating, Fraction)):
+            raise InvalidInput("points must be numbers")
+        if not isinstance(v, (int, np.integer)):
+            ints = False
+    try:
+        out = [int(v) for v in flat] if ints else [Fraction(v) for v in flat]  # Fraction(float) is exact
+    except (ValueError, OverflowError):
+        raise InvalidInput("coordinates must be finite numbers (no NaN or infinity)") from None
+    a = np.empty(len(out), dtype=object)
+    a[:] = out
+    return a.reshape(p.shape)
+
+
+def _as_points(points) -> np.ndarray:
+    p = exact_values(points)
     if p.ndim < 2 or p.shape[-1] != 2:
         raise InvalidInput(f"points must have shape (..., n, 2); got {p.shape}")
     if p.shape[-2] < 3:
@@ -64,14 +108,16 @@ def _as_points(points) -> np.ndarray:
 
 
 def integer_signs(points) -> np.ndarray:
-    """Exact signs of integer configurations (..., n, 2); the witness re-check.
+    """Exact signs of integer configurations (..., n, 2) of any integer dtype, or an object
+    array of Python ints (or Fractions); the witness re-check.
 
-    Uses int64 when every |coordinate| < 2**30 and Python integers otherwise.
+    Uses int64 when every |coordinate| < 2**30 and Python integers otherwise (no dtype wraps:
+    neither the int64 minimum nor uint64 beyond 2**63).
     """
     p = np.asarray(points)
     if p.dtype.kind not in "iu" and p.dtype != object:
         raise InvalidInput("integer_signs needs integer coordinates")
-    if p.size and p.dtype != object and int(np.abs(p.astype(np.int64)).max()) < _INT_SAFE:
+    if p.size and p.dtype != object and -_INT_SAFE < int(p.min()) and int(p.max()) < _INT_SAFE:
         return _det_signs_int64(p.astype(np.int64))
     return _det_signs_object(p.astype(object))
 
@@ -101,7 +147,7 @@ def orientation_signs(points) -> np.ndarray:
     +1 (counter-clockwise), -1 (clockwise) and 0 (exactly collinear).
     """
     p = _as_points(points)
-    if p.dtype.kind in "iu":
+    if p.dtype.kind in "iu" or p.dtype == object:  # object: Python ints or Fractions, exact
         return integer_signs(p)
     p = p.astype(np.float64, copy=False)
     with np.errstate(over="ignore", invalid="ignore"):
@@ -203,7 +249,8 @@ def near_walls(points, tolerance: float) -> np.ndarray:
     point-line distances is <= tolerance. Exactly collinear triples are always near. Computed in
     floats: ``tolerance`` is a user's margin, not an exact test.
     """
-    p = _as_points(points).astype(np.float64)
+    exact = _as_points(points)
+    p = exact.astype(np.float64)
     if not (tolerance >= 0 and np.isfinite(tolerance)):
         raise InvalidInput("tolerance must be a finite number >= 0")
     i, j, k = _index_arrays(p.shape[-2])
@@ -216,5 +263,7 @@ def near_walls(points, tolerance: float) -> np.ndarray:
     )
     with np.errstate(divide="ignore", invalid="ignore"):
         dist = np.where(longest > 0, det / longest, 0.0)
-    exact_zero = orientation_signs(p) == 0
+    exact_zero = orientation_signs(exact) == 0  # the numbers given, not their float64 roundings
+    if tolerance == 0:  # only the exact zeros: a float distance of 0 may be a rounding
+        return exact_zero
     return (dist <= tolerance) | exact_zero

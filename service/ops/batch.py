@@ -23,10 +23,22 @@ __all__ = ["BatchOps"]
 _ANSWER_CACHE_MAX = 1 << 17
 
 
+def _float_exact(rows: np.ndarray, arr: np.ndarray):
+    """(rows, arr) without the configurations holding a magnitude >= 2**53: integers given
+    there may have been rounded by the float64 conversion, so :meth:`classify` takes them
+    one by one, exactly (floats given there are left to it too: it is exact for them as well)."""
+    with np.errstate(invalid="ignore"):
+        big = (np.abs(arr) >= 2.0**53).any(axis=(1, 2))
+    if big.any():
+        return rows[~big], arr[~big]
+    return rows, arr
+
+
 def _shape_groups(configurations: Sequence):
     """(rows, (B, n, d) float64 array) per group of configurations of one shape; configurations
     that are no rectangular array of numbers are left out (:meth:`classify` reports them).
-    Integer arrays are left out too: :meth:`classify` keeps them exact beyond 2**53."""
+    Integer arrays are left out too, and any configuration with a magnitude >= 2**53 (where
+    float64 may have rounded an integer): :meth:`classify` keeps integers exact beyond 2**53."""
     if isinstance(configurations, np.ndarray):
         if configurations.dtype.kind != "f":
             return
@@ -35,9 +47,9 @@ def _shape_groups(configurations: Sequence):
     try:
         arr = np.asarray(configurations, dtype=np.float64)
         if arr.ndim == 3:
-            yield np.arange(arr.shape[0]), arr
+            yield _float_exact(np.arange(arr.shape[0]), arr)
             return
-    except (ValueError, TypeError):
+    except (ValueError, TypeError, OverflowError):
         pass
     groups: dict[tuple, list[int]] = {}
     for i, c in enumerate(configurations):
@@ -48,10 +60,10 @@ def _shape_groups(configurations: Sequence):
     for rows in groups.values():
         try:
             arr = np.asarray([configurations[i] for i in rows], dtype=np.float64)
-        except (ValueError, TypeError):
+        except (ValueError, TypeError, OverflowError):
             continue
         if arr.ndim == 3:
-            yield np.asarray(rows), arr
+            yield _float_exact(np.asarray(rows), arr)
 
 
 #: below this the float filter's products may have underflowed (as in service.core.orientation)

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..core.chirotope import find_violation
 from ..core.errors import CoincidentPoints, InvalidInput
-from ..core.frames import plane_warnings, rows_to_points, to_plane
+from ..core.frames import exact_plane, plane_warnings, rows_to_points, to_plane
 from ..core.graph import NotAStratum
 from ..core.noise import estimate, noise_factors
 from ..core.orientation import coincident_pairs, near_walls, orientation_signs
@@ -54,6 +54,10 @@ class ClassifyOps(ServiceBase):
         if p.shape[0] < min_points:
             raise InvalidInput(f"a configuration needs at least 3 points; got {p.shape[0]}")
         q = to_plane(p, up, normal)
+        if p.size and float(np.abs(p).max()) >= 2.0**53:  # integers beyond 2**53 round to such floats
+            exact = exact_plane(points, up, normal, row_format)
+            if exact is not None:  # their exact values, not float64's roundings
+                q = exact
         warnings = plane_warnings(p, up, normal)
         if q.shape[0] >= 3:
             pairs = coincident_pairs(q)
@@ -103,7 +107,7 @@ class ClassifyOps(ServiceBase):
         noise_spec = self._noise_spec(noise, q.shape[0]) if noise is not None else None
         out = self._classify_plane(q, warnings, tolerance)
         if noise_spec is not None:
-            out["probabilities"] = self._probabilities(q, noise_spec, out)
+            out["probabilities"] = self._probabilities(q.astype(np.float64), noise_spec, out)
         return out
 
     def _classify_answer(self, n: int, signs: str, degenerate: np.ndarray, warnings: list[str], occluded: list[int]) -> dict:
