@@ -26,7 +26,7 @@ import numpy as np
 
 from common import ROOT, store_url  # noqa: E402 - first: puts the repository on sys.path
 
-from service.core.signs import decode, to_string, triples  # noqa: E402
+from service.core.geometry.signs import decode, to_string, triples  # noqa: E402
 from service.ops import Service  # noqa: E402
 
 

@@ -5,7 +5,7 @@
 1. the full store build, as ``clothstrata build`` runs it: enumeration, every stratum and
    wall witness, states, the core's verification, the write into a temporary SQLite file and
    its re-verification from the file (``service.store.build.build_store``);
-2. the core's enumeration alone (``service.core.enumerate``: one point at a time, vectorised),
+2. the core's enumeration alone (``service.core.strata.enumerate``: one point at a time, vectorised),
    for a like-for-like comparison with
 3. a naive enumeration of the strata alone: every one of the 2^C(n,3) sign vectors (2^20 for
    n = 6) tested by a straightforward validity check written here in plain Python (4-point
@@ -112,7 +112,7 @@ def main(argv=None) -> int:
     from service.store.build import build_store
     from service.store.read import open_store
 
-    from service.core import enumerate as core_enum
+    from service.core.strata import enumerate as core_enum
 
     build_times, naive_times, enum_times = [], [], []
     for _ in range(args.repeat):

@@ -31,7 +31,7 @@ sys.path.insert(0, str(ROOT))
 
 def requests_for(svc, rng, n: int, count: int) -> dict[str, list[tuple[str, str, dict | None]]]:
     """(method, path, json body) per row for n points."""
-    from service.core.signs import decode_many, to_string
+    from service.core.geometry.signs import decode_many, to_string
 
     a = svc.atlas(n)
     name = lambda code: to_string(decode_many(np.asarray([code]), n)[0])  # noqa: E731

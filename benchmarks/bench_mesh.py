@@ -31,7 +31,7 @@ ROOT = Path(__file__).resolve().parents[1]
 MESHES = ROOT.parent / "shared" / "meshes"
 sys.path.insert(0, str(ROOT))
 
-from service.core.signs import triples  # noqa: E402
+from service.core.geometry.signs import triples  # noqa: E402
 from service.ops import Service  # noqa: E402
 
 

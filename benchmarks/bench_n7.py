@@ -40,10 +40,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from service.core.graph import internal_mask  # noqa: E402
-from service.core.orientation import orientation_signs  # noqa: E402
-from service.core.signs import decode_many, encode_many, to_string, triples  # noqa: E402
-from service.core.symmetry import act_many  # noqa: E402
+from service.core.graph.atlas import internal_mask  # noqa: E402
+from service.core.geometry.orientation import orientation_signs  # noqa: E402
+from service.core.geometry.signs import decode_many, encode_many, to_string, triples  # noqa: E402
+from service.core.strata.symmetry import act_many  # noqa: E402
 
 
 def rss_mb() -> float:

@@ -23,7 +23,7 @@ import numpy as np
 
 from common import store_url  # noqa: E402 - first: puts the repository on sys.path
 
-from service.core.trajectory import crossings  # noqa: E402
+from service.core.perception.trajectory import crossings  # noqa: E402
 from service.ops import Service  # noqa: E402
 
 

@@ -25,9 +25,9 @@ import numpy as np
 from common import store_url  # noqa: E402 - first: puts the repository on sys.path
 
 from service.core.errors import NoPlan  # noqa: E402
-from service.core.orientation import orientation_signs  # noqa: E402
-from service.core.plan import crossing_distances  # noqa: E402
-from service.core.signs import encode  # noqa: E402
+from service.core.geometry.orientation import orientation_signs  # noqa: E402
+from service.core.motion.plan import crossing_distances  # noqa: E402
+from service.core.geometry.signs import encode  # noqa: E402
 from service.ops import Service  # noqa: E402
 
 

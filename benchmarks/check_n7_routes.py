@@ -8,7 +8,7 @@ loopback port) and stops it at the end. Each route is called over HTTP with n = 
 its answer is checked by a route independent of the server where one exists:
 
 - classify (points, batch, occluded, noise), trajectories: signs against
-  :func:`~service.core.orientation.orientation_signs` computed here;
+  :func:`~service.core.geometry.orientation.orientation_signs` computed here;
 - strata and neighbours: every witness re-checked with integers (exactly the crossed triple
   collinear, every other sign as in both strata; the alignment's middle point between the others);
 - shortest transitions (stratum and state targets, ``over`` every kind): each crossing's wall
@@ -16,7 +16,7 @@ its answer is checked by a route independent of the server where one exists:
 - states and state graphs of every kind: counts and sizes against ``/v1/meta``'s build counts,
   answer size and latency (pages where the graph is large);
 - motion plans to random n = 7 strata and states: each plan re-checked with
-  :func:`~service.core.planverify.verify_plan` (rational arithmetic);
+  :func:`~service.core.motion.planverify.verify_plan` (rational arithmetic);
 - mesh distributions with m = 7 for every kind, pictures.
 
 It prints one line per check (route, HTTP status, latency of the first and of a repeated call,
@@ -44,9 +44,9 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 import httpx  # noqa: E402
 
 from bench_serve_n7 import _command, _free_port, _ready, stop  # noqa: E402
-from service.core.orientation import integer_signs, orientation_signs  # noqa: E402
-from service.core.planverify import verify_plan  # noqa: E402
-from service.core.signs import triples  # noqa: E402
+from service.core.geometry.orientation import integer_signs, orientation_signs  # noqa: E402
+from service.core.motion.planverify import verify_plan  # noqa: E402
+from service.core.geometry.signs import triples  # noqa: E402
 
 N = 7
 T = triples(N)

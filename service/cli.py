@@ -260,7 +260,7 @@ def _cmd_tables(args) -> int:
 def _rows(witnesses):
     """(index, witness as lists) of every item, materialised a block at a time (n = 7 holds
     its witnesses per orbit: one witness per stratum or adjacency is still printed)."""
-    from service.core.model import blocks
+    from service.core.strata.model import blocks
 
     for lo, _hi, w in blocks(witnesses, 20_000):
         yield from enumerate(w.tolist(), start=lo)
@@ -269,7 +269,7 @@ def _rows(witnesses):
 def _cmd_export(args) -> int:
     import numpy as np
 
-    from service.core.signs import decode_many, to_string
+    from service.core.geometry.signs import decode_many, to_string
     from service.store.read import open_store
 
     with open_store(args.database_url) as store:
@@ -293,7 +293,7 @@ def _cmd_export(args) -> int:
                 + "\n"
             )
     else:
-        from service.core.signs import triples
+        from service.core.geometry.signs import triples
 
         tr = triples(s.n)
         for e, w in _rows(s.edge_witness):

@@ -1,10 +1,10 @@
 """A CI-sized n = 7 stratification: a few S_7 orbits and every adjacency among them.
 
 The full n = 7 build takes minutes (``benchmarks/bench_n7.py``); this builds the same kind of
-:class:`~service.core.model.Stratification` for the first ``k`` orbits reached from sigma* by
+:class:`~service.core.strata.model.Stratification` for the first ``k`` orbits reached from sigma* by
 one-sign flips, the way ``build_stratification`` builds the whole: stratum witnesses per orbit
 (grown from n = 6), walls witnessed or refuted per orbit representative, transported to every
-member by the group element (compact: :class:`~service.core.model.Transported`), then the
+member by the group element (compact: :class:`~service.core.strata.model.Transported`), then the
 states of every kind computed on these strata. The store re-checks every witness exactly when
 it is written, so a wrong one fails the fixture.
 """
@@ -15,12 +15,12 @@ import numpy as np
 
 from service.core import stratify
 from service.core.stratify import certified_edges
-from service.core.distances import distance_table
-from service.core.enumerate import flip_candidates
-from service.core.model import Stratification, Transported
-from service.core.signs import triples
-from service.core.states import compute_states
-from service.core.witness import WitnessPool
+from service.core.graph.distances import distance_table
+from service.core.strata.enumerate import flip_candidates
+from service.core.strata.model import Stratification, Transported
+from service.core.geometry.signs import triples
+from service.core.strata.states import compute_states
+from service.core.strata.witness import WitnessPool
 
 N = 7
 

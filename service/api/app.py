@@ -32,7 +32,7 @@ from .docs import install_docs
 from .middleware import ApiKeyGate, FastPath, RequestContext
 from .offload import BodyGate, WorkPool, run_sync
 from .openapi import openapi_schema, operation_id
-from .problems import install_handlers
+from .handlers import install_handlers
 from .routers import classify, meta, mesh, pictures, plans, states, strata, trajectories, transitions
 from .settings import Settings
 from .validation import reject_duplicates

@@ -3,6 +3,7 @@
 Each problem ``type`` is a relative URI ``/problems/<slug>`` that the service also serves (a
 client maps ``type`` to an exception; a person opens it to read what it means). The core's and
 the store's exceptions map to problems here; routes never build error bodies themselves.
+:mod:`service.api.handlers` installs them on the app.
 """
 
 from __future__ import annotations
@@ -11,18 +12,15 @@ import logging
 from dataclasses import dataclass
 from typing import Any
 
-from fastapi import FastAPI, Request
-from fastapi.exceptions import RequestValidationError
+from fastapi import Request
 from fastapi.responses import JSONResponse
 from pydantic import BaseModel, ConfigDict, Field
-from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from ..core.errors import ClothstrataError, CoincidentPoints, InvalidInput, InvalidSigns, NoPlan, NotRealisable
-from ..core.graph import NoPath, NotAStratum
+from ..core.graph.atlas import NoPath, NotAStratum
 from ..ops import NotStored, PayloadTooLarge
-from ..ops.deadline import WorkCancelled
-from .logs import REQUEST_ID
 from ..store.errors import StoreError, StoreUnavailable
+from .logs import REQUEST_ID
 
 __all__ = [
     "PROBLEM_JSON",
@@ -30,7 +28,6 @@ __all__ = [
     "Problem",
     "ProblemError",
     "problem_response",
-    "install_handlers",
     "responses",
     "STATUS_TEXT",
     "problem_body",
@@ -293,53 +290,6 @@ def from_exception(exc: Exception) -> ProblemError:
     if isinstance(exc, (InvalidInput, ClothstrataError)):
         return ProblemError("invalid-input", msg)
     raise TypeError(exc)
-
-
-def install_handlers(app: FastAPI) -> None:
-    """Map every exception the app can meet to a problem response."""
-
-    @app.exception_handler(ProblemError)
-    async def _problem(request: Request, exc: ProblemError):
-        return problem_response(request, exc.slug, exc.detail, exc.status, **exc.extra)
-
-    async def _domain(request: Request, exc: Exception):
-        p = from_exception(exc)
-        return problem_response(request, p.slug, p.detail, p.status, **p.extra)
-
-    for cls in (ClothstrataError, StoreError):
-        app.add_exception_handler(cls, _domain)
-
-    @app.exception_handler(RequestValidationError)
-    async def _validation(request: Request, exc: RequestValidationError):
-        from .validation import validation_problem  # the 422 formatting lives there
-
-        return validation_problem(request, exc)
-
-    @app.exception_handler(StarletteHTTPException)
-    async def _http(request: Request, exc: StarletteHTTPException):
-        slug = {404: "not-found", 405: "method-not-allowed", 413: "payload-too-large", 400: "malformed-json"}.get(
-            exc.status_code
-        )
-        if slug is None:
-            return JSONResponse(
-                {"type": "about:blank", "title": str(exc.detail), "status": exc.status_code, "detail": str(exc.detail)},
-                status_code=exc.status_code,
-                media_type=PROBLEM_JSON,
-            )
-        detail = str(exc.detail) if exc.status_code != 404 else f"no route {request.url.path}"
-        return problem_response(request, slug, detail, exc.status_code, headers=getattr(exc, "headers", None))
-
-    @app.exception_handler(WorkCancelled)
-    async def _cancelled(request: Request, exc: WorkCancelled):
-        return deadline_response(request.scope)
-
-    @app.exception_handler(Exception)
-    async def _bug(request: Request, exc: Exception):
-        if out_of_space(exc):
-            log.warning("out of space on %s %s: %s", request.method, request.url.path, exc)
-            return problem_response(request, "insufficient-storage", OUT_OF_SPACE)
-        log.error("unhandled error on %s %s", request.method, request.url.path, exc_info=exc)
-        return problem_response(request, "internal-error", f"{type(exc).__name__}: the server logged it")
 
 
 #: the detail of a 507

@@ -3,7 +3,7 @@
 ``build_stratification(n, "exact")`` takes as adjacent exactly the pairs of strata whose wall a
 configuration realises (every one carries that configuration); a flip between two strata whose
 wall breaks a 4- or 5-point relation is refused, and a flip neither refuted nor certified stops
-the build. ``"paper"`` takes the adjacencies of Algorithms 1-3 instead (``service.core.paper``),
+the build. ``"paper"`` takes the adjacencies of Algorithms 1-3 instead (``service.core.strata.paper``),
 each still carrying its witness. The exact build also lists what the paper's test misses.
 
 >>> s = build_stratification(4)
@@ -18,16 +18,16 @@ from typing import Callable
 
 import numpy as np
 
-from .chirotope import valid_mask
-from .enumerate import enumerate_strata, flip_candidates, relations_hold
 from .errors import InvalidInput, WitnessError
-from .cells import grow_pool
-from .distances import distance_table
-from .model import Stratification, Transported
-from .paper import paper_cspace, paper_reachable
-from .signs import decode_many, to_string, triples
-from .states import compute_states, orbit_labels, sn_generators
-from .witness import WitnessPool, check_strata, check_walls, find_wall, middle_point, sample_representatives
+from .geometry.cells import grow_pool
+from .geometry.chirotope import valid_mask
+from .geometry.signs import decode_many, to_string, triples
+from .graph.distances import distance_table
+from .strata.enumerate import enumerate_strata, flip_candidates, relations_hold
+from .strata.model import Stratification, Transported
+from .strata.paper import paper_cspace, paper_reachable
+from .strata.states import compute_states, orbit_labels, sn_generators
+from .strata.witness import WitnessPool, check_strata, check_walls, find_wall, middle_point, sample_representatives
 
 __all__ = [
     "build_stratification", "certified_edges", "verify_stratification", "PAPER_TABLE1", "PAPER_TABLE2", "N_MAX", "PAPER_N_MAX", "COMPACT_N",
@@ -55,7 +55,7 @@ def certified_edges(codes, n: int, A, B, P, rep, perm, walls: dict, refuted: set
     """(A, B, P, middle, edge_witness, refuted): the flips among the candidates (A[e], B[e] one
     sign apart at P[e]) whose wall is certified, sorted by (A, B), with the middle point of each
     wall and its witness transported from the orbit representative's (a
-    :class:`~service.core.model.Transported`); ``refuted`` counts the flips a 4/5-point relation
+    :class:`~service.core.strata.model.Transported`); ``refuted`` counts the flips a 4/5-point relation
     forbids. ``walls``/``refuted`` are :func:`_rep_walls`'s, for the representatives ``rep``
     (code of each stratum's, as ``rep[A]`` is indexed) with the group elements ``perm``. A flip
     neither certified nor refuted is a WitnessError."""
@@ -91,7 +91,7 @@ def build_stratification(
     """Enumerate, certify and group every stratum of n points (3 <= n <= 7; paper mode n <= 6).
 
     ``compact`` (default: n >= ``COMPACT_N``) holds the witnesses once per S_n orbit (of
-    strata, and of walls) as :class:`~service.core.model.Transported`; otherwise they are
+    strata, and of walls) as :class:`~service.core.strata.model.Transported`; otherwise they are
     plain arrays. The store keeps a compact stratification compactly too."""
     if not 3 <= n <= N_MAX:
         raise InvalidInput(f"the store covers 3 <= n <= {N_MAX}; got n={n}")
@@ -152,7 +152,7 @@ def build_stratification(
         lap("paper comparison")
     verify_stratification(s)
     lap("verify")
-    if per_orbit:  # one search per orbit gives every distance (service.core.distances)
+    if per_orbit:  # one search per orbit gives every distance (service.core.graph.distances)
         s.distances = distance_table(s)
         lap("orbit distances")
     return s

@@ -30,9 +30,9 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from ..core.errors import InvalidInput
-from ..core.mesh import project
-from ..core.orientation import orientation_signs
-from ..core.signs import to_string
+from ..core.mesh.distribution import project
+from ..core.geometry.orientation import orientation_signs
+from ..core.geometry.signs import to_string
 from ..io.meshes import MeshData
 
 __all__ = ["COLUMNS", "Frames", "read_frames", "label", "label_unit", "frame_rows", "run_units", "units"]
@@ -193,7 +193,7 @@ def label(
     import pyarrow.parquet as pq
     from tqdm import tqdm
 
-    from ..core.mesh import DEFAULT_TOLERANCE
+    from ..core.mesh.distribution import DEFAULT_TOLERANCE
     from ..store.paths import resolve_url
 
     if not inputs:

@@ -77,7 +77,7 @@ def _field(pose, name):
 def simulate_unit(database_url, runner: str, plan: Sequence[tuple[int, str, int]], size: int, kind: str,
                   frames: int | None, side: float, params: dict | None) -> list[dict]:
     """The rows of some episodes (what a worker runs)."""
-    from ..core.mesh import DEFAULT_TOLERANCE
+    from ..core.mesh.distribution import DEFAULT_TOLERANCE
     from ..sim.render import CAMERA_HEIGHT, render, window
 
     svc = _service(database_url)

@@ -2,7 +2,7 @@
 
 A notebook opens the store once and asks the same questions the routes answer; every method
 returns plain JSON-ready values (dicts, lists, strings, numbers) with the same shape as the API's
-bodies, and raises the core's exceptions (``service.core.errors``, ``service.core.graph``) or
+bodies, and raises the core's exceptions (``service.core.errors``, ``service.core.graph.atlas``) or
 :class:`NotStored` / :class:`PayloadTooLarge` from here, which the API maps to problem+json.
 
 >>> from service.ops import Service                                     # doctest: +SKIP

@@ -9,11 +9,11 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..core.chirotope import find_violation
+from ..core.geometry.chirotope import find_violation
 from ..core.errors import ClothstrataError, InvalidInput, NotRealisable, PayloadTooLarge
-from ..core.graph import Atlas, NotAStratum, link_sub_atlases
-from ..core.model import KIND_DESCRIPTIONS, Stratification
-from ..core.signs import encode, from_string, n_from_length, triples
+from ..core.graph.atlas import Atlas, NotAStratum, link_sub_atlases
+from ..core.strata.model import KIND_DESCRIPTIONS, Stratification
+from ..core.geometry.signs import encode, from_string, n_from_length, triples
 
 __all__ = ["ServiceBase", "Limits", "NotStored", "PayloadTooLarge", "describe_kind"]
 

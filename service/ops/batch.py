@@ -12,9 +12,9 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..core.errors import ClothstrataError, InvalidInput
-from ..core.frames import check_up, plane_basis, rows_to_points, to_plane
-from ..core.orientation import CCW_ERRBOUND_A, near_walls, orientation_signs
-from ..core.signs import encode_many, to_string, triples
+from ..core.geometry.frames import check_up, plane_basis, rows_to_points, to_plane
+from ..core.geometry.orientation import CCW_ERRBOUND_A, near_walls, orientation_signs
+from ..core.geometry.signs import encode_many, to_string, triples
 from .base import PayloadTooLarge, ServiceBase
 from .deadline import checkpoint
 
@@ -66,13 +66,13 @@ def _shape_groups(configurations: Sequence):
             yield _float_exact(np.asarray(rows), arr)
 
 
-#: below this the float filter's products may have underflowed (as in service.core.orientation)
+#: below this the float filter's products may have underflowed (as in service.core.geometry.orientation)
 _TINY = 2.0**-400
 
 
 def _sure_code(q: list, tri: list) -> int | None:
     """The code of one configuration's signs (rows [x, y]) when the float filter decides every
-    triple (the same filter and bound as :func:`~service.core.orientation.orientation_signs`,
+    triple (the same filter and bound as :func:`~service.core.geometry.orientation.orientation_signs`,
     in Python floats: for a few points cheaper than numpy's per-call cost), else None (a zero,
     an undecided or an overflowed determinant: the exact path decides)."""
     code = 0
@@ -243,12 +243,12 @@ class BatchOps(ServiceBase):
         """Vectorised exact classification of a (B, n, 2) array, for notebooks and benchmarks.
 
         3D arrays (B, n, 3) are seen from above along ``up`` or ``normal``; (B, n, 4) rows need
-        ``row_format="xyzw"`` (see :mod:`service.core.frames`).
+        ``row_format="xyzw"`` (see :mod:`service.core.geometry.frames`).
 
         Returns ``signs`` (B, C(n,3)) int8, ``index`` (B,) stratum indices (-1 where some sign
         is 0) and, per state kind, (B,) label codes (-1 likewise). No coincidence check.
         Codes are bit masks of the ``-`` signs, first sign most significant:
-        ``service.core.signs.decode(code, n)`` gives the int8 vector and
+        ``service.core.geometry.signs.decode(code, n)`` gives the int8 vector and
         ``service.ops.base._code_string(code, C(n, 3))`` the string; with ``strings=True`` the
         answer also holds ``strings`` (the B sign strings, ``0`` on a wall) and ``state_strings``
         (kind -> B labels, None where on a wall).

@@ -8,14 +8,14 @@ from typing import Mapping
 
 import numpy as np
 
-from ..core.chirotope import find_violation
+from ..core.geometry.chirotope import find_violation
 from ..core.errors import CoincidentPoints, InvalidInput
-from ..core.frames import exact_plane, plane_warnings, rows_to_points, to_plane
-from ..core.graph import NotAStratum
-from ..core.noise import estimate, noise_factors
-from ..core.orientation import coincident_pairs, near_walls, orientation_signs
-from ..core.signs import MAX_CODE_N, encode, to_string, triples
-from ..core.symmetry import sn_label
+from ..core.geometry.frames import exact_plane, plane_warnings, rows_to_points, to_plane
+from ..core.graph.atlas import NotAStratum
+from ..core.perception.noise import estimate, noise_factors
+from ..core.geometry.orientation import coincident_pairs, near_walls, orientation_signs
+from ..core.geometry.signs import MAX_CODE_N, encode, to_string, triples
+from ..core.strata.symmetry import sn_label
 from .base import NotStored, PayloadTooLarge, ServiceBase
 
 __all__ = ["ClassifyOps"]
@@ -89,9 +89,9 @@ class ClassifyOps(ServiceBase):
 
         ``points``: rows [x, y] or [x, y, z] (a list or a numpy array); rows of 4 need
         ``row_format="xyzw"``. 3D points are seen from above along ``up`` (default ``"z"``) or
-        along ``normal`` (see :mod:`service.core.frames`). The answer's ``signs`` is a string of
-        ``+``/``-``/``0`` in the paper's triple order (:func:`service.core.signs.triples`).
-        ``noise`` (``{"sigma", "samples", "seed"}``, see :mod:`service.core.noise`) adds
+        along ``normal`` (see :mod:`service.core.geometry.frames`). The answer's ``signs`` is a string of
+        ``+``/``-``/``0`` in the paper's triple order (:func:`service.core.geometry.signs.triples`).
+        ``noise`` (``{"sigma", "samples", "seed"}``, see :mod:`service.core.perception.noise`) adds
         ``probabilities``.
         """
         if not (isinstance(tolerance, (int, float)) and np.isfinite(tolerance) and tolerance >= 0):

@@ -7,7 +7,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..core.errors import ClothstrataError, CoincidentPoints, InvalidInput
-from ..core.mesh import (
+from ..core.mesh.distribution import (
     DEFAULT_TOLERANCE,
     M as MESH_M,
     bin_zones,
@@ -18,12 +18,12 @@ from ..core.mesh import (
     vertex_signs,
     zone_table,
 )
-from ..core.frames import plane_warnings, rows_to_points
-from ..core.mesh_subsets import enumerate_subsets, n_subsets, sample_subsets, subset_codes, wilson_interval
-from ..core.mesh_topology import auto_corners
-from ..core.orientation import coincident_pairs
-from ..core.relabel import sn_label_by_sublabels, sn_label_search
-from ..core.signs import decode_many
+from ..core.geometry.frames import plane_warnings, rows_to_points
+from ..core.mesh.subsets import enumerate_subsets, n_subsets, sample_subsets, subset_codes, wilson_interval
+from ..core.mesh.topology import auto_corners
+from ..core.geometry.orientation import coincident_pairs
+from ..core.strata.relabel import sn_label_by_sublabels, sn_label_search
+from ..core.geometry.signs import decode_many
 from ..io.meshes import MeshData, read_mesh
 from .base import NotStored, PayloadTooLarge, ServiceBase
 from .deadline import checkpoint
@@ -259,9 +259,9 @@ class MeshOps(ServiceBase):
 
         ``vertices`` is an (N, 2|3) array, or a mesh to read: a path (OBJ, PLY, STL, OFF, GLB,
         NPZ, NPY), a ``trimesh.Trimesh``, a mapping of arrays (see :mod:`service.io.meshes`).
-        ``corners`` is 4 indices, ``"auto"`` (from the faces: :mod:`service.core.mesh_topology`)
+        ``corners`` is 4 indices, ``"auto"`` (from the faces: :mod:`service.core.mesh.topology`)
         or None to take those the file names. ``tolerance`` is relative to the bounding-box
-        diagonal of the projected vertices (see :mod:`service.core.mesh`); a vertex within it
+        diagonal of the projected vertices (see :mod:`service.core.mesh.distribution`); a vertex within it
         of a wall is listed in ``on_wall``.
         """
         r = self._mesh(vertices, corners, kind, m, normal, tolerance, faces, up, row_format, method, samples, seed)

@@ -19,7 +19,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..core.errors import InvalidInput
-from ..core.frames import to_plane
+from ..core.geometry.frames import to_plane
 from .mesh import MeshOps
 
 __all__ = ["PictureOps", "FORMATS", "MEDIA_TYPES"]

@@ -19,7 +19,7 @@ _MOVED, _FIXED, _WALL, _REPOS = "#1f6fb4", "#7a7a7a", "#c0392b", "#8e44ad"
 
 
 def draw_plan(start: np.ndarray, waypoints: list, steps: list, movable, title: str, fmt: str = "svg") -> bytes:
-    """Render a plan in table coordinates: ``steps`` are :class:`service.core.plan.Step`."""
+    """Render a plan in table coordinates: ``steps`` are :class:`service.core.motion.plan.Step`."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)

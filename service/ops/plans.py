@@ -7,10 +7,10 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..core.errors import InvalidInput, NotAStratum
-from ..core.frames import AXES, check_up, plane_basis
-from ..core.plan import DEFAULT_BUDGET, Plan, Planner
-from ..core.orientation import orientation_signs
-from ..core.signs import encode, n_triples
+from ..core.geometry.frames import AXES, check_up, plane_basis
+from ..core.motion.plan import DEFAULT_BUDGET, Plan, Planner
+from ..core.geometry.orientation import orientation_signs
+from ..core.geometry.signs import encode, n_triples
 from .base import NotStored, ServiceBase
 from .deadline import checkpoint
 from .plan_draw import FORMATS, draw_plan

@@ -7,10 +7,10 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..core.errors import ClothstrataError, InvalidInput
-from ..core.frames import plane_warnings, rows_to_points, to_plane
-from ..core.graph import alignment
-from ..core.signs import encode_many, n_triples, to_string, triples
-from ..core.trajectory import crossings
+from ..core.geometry.frames import plane_warnings, rows_to_points, to_plane
+from ..core.graph.atlas import alignment
+from ..core.geometry.signs import encode_many, n_triples, to_string, triples
+from ..core.perception.trajectory import crossings
 from .base import PayloadTooLarge, ServiceBase
 
 __all__ = ["TrajectoryOps"]
@@ -67,7 +67,7 @@ class TrajectoryOps(ServiceBase):
 
         ``frames`` (T, n, 2|3) (lists or an array; rows of 4 with ``row_format="xyzw"``);
         ``times`` optional, strictly increasing. Points move linearly between frames; event
-        times are exact (correctly rounded), see :mod:`service.core.trajectory`.
+        times are exact (correctly rounded), see :mod:`service.core.perception.trajectory`.
         """
         q, warnings = self._frames(frames, up, normal, row_format)
         n = q.shape[1]

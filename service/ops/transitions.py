@@ -9,8 +9,8 @@ import numpy as np
 from ..core.errors import (
     InvalidInput,
 )
-from ..core.graph import Atlas, NotAStratum, Path, alignment
-from ..core.model import Transported
+from ..core.graph.atlas import Atlas, NotAStratum, Path, alignment
+from ..core.strata.model import Transported
 from .base import NotStored, ServiceBase
 
 __all__ = ["TransitionOps"]

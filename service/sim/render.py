@@ -1,7 +1,7 @@
 """What a camera above the table sees of a cloth mesh: a depth image, the corner keypoints, zones.
 
 **Camera.** Orthographic, looking down the up axis (``up``, default ``"z"``: "seen from above"
-as :mod:`service.core.frames` defines it, so the image is never mirrored), from a plane
+as :mod:`service.core.geometry.frames` defines it, so the image is never mirrored), from a plane
 ``camera_height`` (default :data:`CAMERA_HEIGHT` = 1 m) above the table plane, which is at
 height ``table`` (default 0) along the up axis. A pixel holds, in float32 metres, the distance
 from the camera plane to the first surface along its ray: ``camera_height - (h - table)`` for a
@@ -30,7 +30,7 @@ than its own covers its (u, v) point more than ``layer`` (default :data:`LAYER` 
 it. An occluded corner is what classify's ``null`` points are for.
 
 **Zones.** :meth:`Render.zone_image` maps per-vertex zones (the exact m = 5 zones of
-:mod:`service.core.mesh`: an index into the distribution's ``labels``, -1 for a corner or a
+:mod:`service.core.mesh.distribution`: an index into the distribution's ``labels``, -1 for a corner or a
 vertex on a wall) to an int16 image: each cloth pixel takes the zone of the vertex of its top
 triangle nearest to the pixel centre (largest barycentric weight); :data:`TABLE` (-1) marks the
 bare table and :data:`NO_ZONE` (-2) cloth whose vertex has no zone.
@@ -52,7 +52,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.errors import InvalidInput
-from ..core.frames import check_up, plane_basis
+from ..core.geometry.frames import check_up, plane_basis
 
 __all__ = ["Render", "render", "window", "CAMERA_HEIGHT", "TABLE_DEPTH", "SIDE", "LAYER", "TABLE", "NO_ZONE", "MAX_SIZE"]
 

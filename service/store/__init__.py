@@ -1,7 +1,7 @@
 """The certified stratification store: SQLAlchemy models, the build into SQLite (or any
 SQLAlchemy database), and read-only access.
 
-Data flows one way: ``service.core`` computes a :class:`~service.core.model.Stratification`
+Data flows one way: ``service.core`` computes a :class:`~service.core.strata.model.Stratification`
 per n, :func:`build_store` writes them, :func:`open_store` reads them back, verified.
 """
 

@@ -36,7 +36,7 @@ from sqlalchemy.engine import Connection, Engine
 from sqlalchemy.exc import SQLAlchemyError
 
 import service
-from service.core.model import Stratification
+from service.core.strata.model import Stratification
 
 from . import models as m
 from .content import ContentHasher, canonical, content_rows, counts_of, jsonable, tables_from_counts

@@ -14,8 +14,8 @@ import warnings
 import numpy as np
 from sqlalchemy import text
 
-from service.core.model import Stratification, Transported
-from service.core.signs import triples
+from service.core.strata.model import Stratification, Transported
+from service.core.geometry.signs import triples
 
 from .content import sign_strings
 from .errors import StoreUnavailable

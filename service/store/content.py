@@ -15,10 +15,10 @@ from itertools import islice, repeat
 
 import numpy as np
 
-from service.core.model import Stratification, Transported, state_kinds
-from service.core.orientation import integer_signs
-from service.core.signs import decode_many, encode_many, minus_count, triples
-from service.core.witness import middle_point
+from service.core.strata.model import Stratification, Transported, state_kinds
+from service.core.geometry.orientation import integer_signs
+from service.core.geometry.signs import decode_many, encode_many, minus_count, triples
+from service.core.strata.witness import middle_point
 
 from . import models as m
 

@@ -2,7 +2,7 @@
 
 One row per stratum, per certified adjacency, per state and per state membership, plus a
 ``build_info`` key/value table that the build writes last. Codes are the core's bit codes
-(``service.core.signs``: the ``-`` signs as a bit mask, first sign most significant); point
+(``service.core.geometry.signs``: the ``-`` signs as a bit mask, first sign most significant); point
 labels in ``triple`` and ``middle`` are 1-based, as on the wire. Witnesses are JSON text
 ``[[x, y], ...]`` of integers, one pair per point p1..pn.
 

@@ -26,7 +26,7 @@ from sqlalchemy import create_engine, inspect, select, text
 from sqlalchemy.engine import Engine
 from sqlalchemy.exc import SQLAlchemyError
 
-from service.core.model import Stratification
+from service.core.strata.model import Stratification
 
 from . import models as m
 from .compact_read import CompactReads, _array, _points
@@ -255,7 +255,7 @@ class StoreReader(CompactReads):
         """The Stratification of n points, arrays exactly as built (edges by (a, b)).
 
         A compact n (n = 7) comes back with its witnesses held per orbit
-        (:class:`~service.core.model.Transported`), as it was built."""
+        (:class:`~service.core.strata.model.Transported`), as it was built."""
         n = self._require(n)
         if self.is_compact(n):
             cache = self.__dict__.setdefault("_compact", {})

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from service.core.model import Stratification, Transported
+from service.core.strata.model import Stratification, Transported
 
 from .errors import BuildError
 

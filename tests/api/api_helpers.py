@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from service.core.orientation import integer_signs
-from service.core.signs import from_string, to_string
+from service.core.geometry.orientation import integer_signs
+from service.core.geometry.signs import from_string, to_string
 
 
 def pop_witness(body: dict, signs: str) -> list:

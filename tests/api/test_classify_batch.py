@@ -9,7 +9,7 @@ from service.api.routers import reply
 from service.api.routers.classify import _batch_reply
 from service.api.schemas import ClassifyBatch
 from service.core.errors import CoincidentPoints, InvalidInput
-from service.core.orientation import near_walls
+from service.core.geometry.orientation import near_walls
 from service.ops import PayloadTooLarge
 
 

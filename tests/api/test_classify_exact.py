@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from service.core.errors import InvalidInput
-from service.core.signs import triples
+from service.core.geometry.signs import triples
 
 
 def exact_signs(points) -> str:

@@ -195,7 +195,7 @@ def _hard_configurations(rng) -> list[np.ndarray]:
 def test_one_configuration_takes_the_short_filter_with_the_exact_answer(svc):
     """B = 1 takes a Python float filter; its index is the vectorised (exact) one, and -1 exactly
     where a sign is 0 (a wall, coincident points) or n is not stored."""
-    from service.core.orientation import orientation_signs
+    from service.core.geometry.orientation import orientation_signs
 
     configurations = _hard_configurations(np.random.default_rng(17))
     for p in configurations:

@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from service.core.orientation import orientation_signs
-from service.core.signs import encode_many
-from service.core.symmetry import sn_label_codes
+from service.core.geometry.orientation import orientation_signs
+from service.core.geometry.signs import encode_many
+from service.core.strata.symmetry import sn_label_codes
 
 MESHES = Path(__file__).resolve().parents[3] / "shared" / "meshes"
 needs_meshes = pytest.mark.skipif(not MESHES.is_dir(), reason="the shared example meshes are not beside the repo")

@@ -7,8 +7,8 @@ from itertools import combinations
 import numpy as np
 import pytest
 
-from service.core.orientation import orientation_signs
-from service.core.signs import triples
+from service.core.geometry.orientation import orientation_signs
+from service.core.geometry.signs import triples
 
 HEX = [[0, 0], [4, 0], [6, 3], [4, 6], [0, 6], [-2, 3]]  # convex, counter-clockwise
 

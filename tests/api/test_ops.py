@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from service.core.errors import CoincidentPoints, InvalidSigns, NotRealisable
-from service.core.graph import NoPath
-from service.core.orientation import orientation_signs
+from service.core.graph.atlas import NoPath
+from service.core.geometry.orientation import orientation_signs
 from service.ops import NotStored, PayloadTooLarge, Service, describe_kind
 
 

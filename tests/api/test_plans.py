@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from service.core.orientation import orientation_signs
-from service.core.planverify import verify_plan
-from service.core.signs import encode, from_string, to_string
+from service.core.geometry.orientation import orientation_signs
+from service.core.motion.planverify import verify_plan
+from service.core.geometry.signs import encode, from_string, to_string
 
 URL = "/v1/plans/motion"
 CLOTH = [[0, 0], [4, 0], [4, 3], [0, 3], [2, 1]]

@@ -110,7 +110,7 @@ def test_not_realisable_names_the_four_points(client):
 
 def test_not_realisable_names_a_subset_of_six(client):
     # points 2,3,5,6 carry the impossible pattern +-+-; every 4-point subset is checked first
-    from service.core.signs import from_string, to_string, triple_index
+    from service.core.geometry.signs import from_string, to_string, triple_index
 
     s = from_string("+" * 20)
     pos = triple_index(6)
@@ -125,8 +125,8 @@ def test_five_point_violation(client, svc):
     """A vector whose every 4-point subset is fine but a 5-point relation fails."""
     import numpy as np
 
-    from service.core.chirotope import find_violation, valid_mask
-    from service.core.signs import decode_many, to_string
+    from service.core.geometry.chirotope import find_violation, valid_mask
+    from service.core.geometry.signs import decode_many, to_string
 
     codes = np.arange(1 << 10, dtype=np.int64)
     signs = decode_many(codes, 5)

@@ -47,7 +47,7 @@ def test_lengths_match_networkx_on_six_points(client, svc):
     atlas = svc.atlas(6)
     g = nx.Graph(zip(atlas.strat.edge_a.tolist(), atlas.strat.edge_b.tolist()))
     rng = np.random.default_rng(7)
-    from service.core.signs import decode, to_string
+    from service.core.geometry.signs import decode, to_string
 
     for u, v in rng.integers(0, atlas.n_strata, size=(15, 2)).tolist():
         a, b = (to_string(decode(int(atlas.codes[x]), 6)) for x in (u, v))

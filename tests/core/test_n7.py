@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from service.core import stratify
-from service.core.model import Transported
-from service.core.orientation import integer_signs
-from service.core.signs import decode_many, encode_many, triples
-from service.core.witness import WitnessPool, check_strata, check_walls, middle_point
+from service.core.strata.model import Transported
+from service.core.geometry.orientation import integer_signs
+from service.core.geometry.signs import decode_many, encode_many, triples
+from service.core.strata.witness import WitnessPool, check_strata, check_walls, middle_point
 
 
 def _stored(values, codes):
@@ -74,7 +74,7 @@ def test_random_and_near_degenerate_configurations_are_enumerated(n7_orbits):
     near = P.copy()
     t = rng.uniform(-2, 2, size=(3000, 1))
     near[:, 6] = (1 - t) * near[:, 0] + t * near[:, 1] + rng.normal(scale=1e-9, size=(3000, 2))
-    from service.core.orientation import orientation_signs
+    from service.core.geometry.orientation import orientation_signs
 
     for conf in (P, near):
         s = np.stack([orientation_signs(c) for c in conf])
@@ -86,7 +86,7 @@ def test_random_and_near_degenerate_configurations_are_enumerated(n7_orbits):
 def test_one_point_moves_cross_one_wall_at_a_time(n7_orbits):
     """Sliding p7 along a segment: consecutive strata differ in exactly one sign of a triple
     containing p7, and both are strata (so the flip is a candidate the build certifies)."""
-    from service.core.orientation import orientation_signs
+    from service.core.geometry.orientation import orientation_signs
 
     codes = n7_orbits[0]
     rng = np.random.default_rng(5)

@@ -3,12 +3,12 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st_
 
-from service.core.enumerate import enumerate_strata
+from service.core.strata.enumerate import enumerate_strata
 from service.core.errors import InvalidInput, WitnessError
-from service.core.model import state_kinds
-from service.core.orientation import integer_signs, orientation_signs
-from service.core.signs import decode_many, encode_many, from_string, to_string, triples
-from service.core.states import state_graph
+from service.core.strata.model import state_kinds
+from service.core.geometry.orientation import integer_signs, orientation_signs
+from service.core.geometry.signs import decode_many, encode_many, from_string, to_string, triples
+from service.core.strata.states import state_graph
 from service.core.stratify import PAPER_TABLE1, PAPER_TABLE2, build_stratification, verify_stratification
 
 

@@ -6,7 +6,7 @@ import sqlite3
 import numpy as np
 import pytest
 
-from service.core.model import Transported
+from service.core.strata.model import Transported
 from service.core.stratify import build_stratification
 from service.store.errors import StoreUnavailable
 from service.store.read import open_store

@@ -1,7 +1,7 @@
 """n = 7 served end to end on a few orbits (CI has no full n = 7 store): the compact layout
 written to SQLite and, when ``CLOTHSTRATA_TEST_POSTGRES_URL`` is set, to PostgreSQL, re-read
 exactly, then loaded as the server loads it; motion plans (each re-checked with
-:func:`~service.core.planverify.verify_plan`), shortest transitions to strata and states, the
+:func:`~service.core.motion.planverify.verify_plan`), shortest transitions to strata and states, the
 states and state graphs of every kind, and lookups, all at n = 7."""
 
 from __future__ import annotations
@@ -9,9 +9,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from service.core.orientation import orientation_signs
-from service.core.planverify import verify_plan
-from service.core.signs import encode, to_string
+from service.core.geometry.orientation import orientation_signs
+from service.core.motion.planverify import verify_plan
+from service.core.geometry.signs import encode, to_string
 from service.store.read import open_store
 from service.store.verify import first_difference
 

@@ -11,7 +11,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, Field
 
-from ...core.mesh import DEFAULT_TOLERANCE
+from ...core.mesh.distribution import DEFAULT_TOLERANCE
 from .common import InPlane, Kind, KindOut, Strict, StrictInt
 
 __all__ = [
