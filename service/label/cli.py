@@ -88,7 +88,9 @@ def add_simulate_parser(sub, db) -> None:
     sp.add_argument("--out", required=True, metavar="FILE.parquet")
     sp.add_argument("--frames", type=_positive("frames"), default=None, metavar="K",
                     help="a pose every K simulation steps (default: the settled pose of each episode)")
-    sp.add_argument("--kind", default="sn", help="state kind of labels, counts and zones (default sn)")
+    sp.add_argument("--kind", action="append", default=None,
+                    help="state kind (repeatable; default sn and sigma): the first gives labels, counts and the "
+                         "zone image, each other K the columns labels_K, counts_K")
     sp.add_argument("--side", type=float, default=None, metavar="METRES", help="the camera window's side (default 0.8)")
     sp.add_argument("--workers", type=int, default=None, help="processes or Dask workers (default: CPU count)")
     sp.add_argument("--scheduler", default=None, metavar="ADDRESS|local",
@@ -101,7 +103,7 @@ def cmd_simulate(args) -> int:
     from .simulate import simulate
 
     info = simulate(args.scenario, args.episodes, args.out, seed=args.seed, size=args.size, frames=args.frames,
-                    kind=args.kind, side=args.side, workers=args.workers, scheduler=args.scheduler,
+                    kinds=args.kind or ["sn", "sigma"], side=args.side, workers=args.workers, scheduler=args.scheduler,
                     database_url=args.database_url, progress=not args.quiet)
     if not args.quiet:
         print(f"wrote {info['rows']} poses of {info['episodes']} episodes to {info['out']}"

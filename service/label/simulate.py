@@ -74,7 +74,7 @@ def _field(pose, name):
     return pose[name] if isinstance(pose, dict) else getattr(pose, name)
 
 
-def simulate_unit(database_url, runner: str, plan: Sequence[tuple[int, str, int]], size: int, kind: str,
+def simulate_unit(database_url, runner: str, plan: Sequence[tuple[int, str, int]], size: int, kinds: Sequence[str],
                   frames: int | None, side: float, params: dict | None) -> list[dict]:
     """The rows of some episodes (what a worker runs)."""
     from ..core.mesh.distribution import DEFAULT_TOLERANCE
@@ -95,7 +95,7 @@ def simulate_unit(database_url, runner: str, plan: Sequence[tuple[int, str, int]
             frame = int(_field(pose, "frame")) if _field(pose, "frame") is not None else i
             origin, _ = window(v, side)
             r = render(v, f, c, size, origin, side)
-            labelled, d = frame_rows(svc, MeshData(v, f, c, rest), c, [kind], [5], DEFAULT_TOLERANCE, None, None, 0, frame)
+            labelled, d = frame_rows(svc, MeshData(v, f, c, rest), c, kinds, [5], DEFAULT_TOLERANCE, None, None, 0, frame)
             index = {name: k for k, name in enumerate(d["labels"])}
             zones = np.array([-1 if z is None else index[z] for z in d["zones"]], dtype=np.int64)
             row = labelled[0]
@@ -110,6 +110,9 @@ def simulate_unit(database_url, runner: str, plan: Sequence[tuple[int, str, int]
                 "method": row["method"], "seed": ep_seed, "params": json.dumps(pose_params, sort_keys=True, default=_jsonable),
                 "origin": np.asarray(r.origin), "pixel": r.pixel, "camera_height": CAMERA_HEIGHT,
             })
+            for more in labelled[1:]:
+                rows[-1][f"labels_{more['kind']}"] = more["labels"]
+                rows[-1][f"counts_{more['kind']}"] = np.asarray(more["counts"], dtype=np.int64)
     return rows
 
 
@@ -129,7 +132,7 @@ def simulate(
     seed: int = 0,
     size: int = 64,
     frames: int | None = None,
-    kind: str = "sn",
+    kinds: Sequence[str] | str = ("sn", "sigma"),
     side: float | None = None,
     params: dict | None = None,
     workers: int | None = None,
@@ -142,7 +145,8 @@ def simulate(
 
     ``scheduler`` and ``workers`` as for ``clothstrata label`` (:func:`service.label.run.run_units`).
     ``runner`` is ``"module:function"``, the episode function (default :data:`RUNNER`).
-    Returns the counts of rows, episodes and unsettled poses.
+    ``kinds``: the first gives ``kind``, ``labels``, ``counts`` and the zone image; each other
+    kind K adds ``labels_K`` and ``counts_K``. Returns the counts of rows, episodes and unsettled poses.
     """
     import pyarrow.parquet as pq
     from tqdm import tqdm
@@ -161,15 +165,19 @@ def simulate(
     _runner(runner)  # fail early (and clearly) without the simulator
     url = str(resolve_url(database_url))
     svc = _service(url)  # and without the store
-    svc.mesh_distribution(np.array([[0.0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.4]]), [0, 1, 2, 3], kind=kind)  # a known kind
+    kinds = [kinds] if isinstance(kinds, str) else list(dict.fromkeys(kinds))
+    if not kinds:
+        raise InvalidInput("give at least one state kind")
+    for kind in kinds:  # known kinds
+        svc.mesh_distribution(np.array([[0.0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.4]]), [0, 1, 2, 3], kind=kind)
     units = [plan[i:i + _EPISODES_PER_UNIT] for i in range(0, len(plan), _EPISODES_PER_UNIT)]
-    args = (int(size), kind, frames, float(side or SIDE), params)
+    args = (int(size), kinds, frames, float(side or SIDE), params)
     out_path = Path(out)
     tmp = out_path.with_name(out_path.name + ".tmp")
     bar = tqdm(total=len(plan), unit="episode", desc="simulate", disable=not progress)
     pending: dict[int, list[dict]] = {}
     state = {"next": 0, "rows": 0, "unsettled": 0}
-    writer = pq.ParquetWriter(tmp, table([]).schema)
+    writer = pq.ParquetWriter(tmp, table([], kinds[1:]).schema)
 
     def done(i: int, rows: list[dict]) -> None:
         pending[i] = rows
@@ -177,7 +185,7 @@ def simulate(
         while state["next"] in pending:  # write units in order, as soon as they are contiguous
             got = pending.pop(state["next"])
             if got:
-                writer.write_table(table(got))
+                writer.write_table(table(got, kinds[1:]))
             state["rows"] += len(got)
             state["unsettled"] += sum(not r["settled"] for r in got)
             state["next"] += 1

@@ -24,7 +24,8 @@ labels         list<string>                 every state of the kind for n = 5, s
 counts         list<int64>                  vertices per state, in ``labels`` order
 ============== ============================ ==============================================
 
-plus ``m`` (5), ``corner_signs``, ``on_wall``, ``binned`` and ``method`` as ``clothstrata
+plus, for every further kind K asked for (``clothstrata simulate`` labels sn and sigma by
+default), ``labels_K`` and ``counts_K``; ``m`` (5), ``corner_signs``, ``on_wall``, ``binned`` and ``method`` as ``clothstrata
 label`` writes them, ``seed`` (the episode's own seed), ``params`` (the scenario's parameters,
 JSON), and the camera: ``origin`` ([x0, y0] of the window, metres), ``pixel`` (metres per
 pixel), ``camera_height`` (the table's depth). Images are row-major: ``depth[r][c]`` is pixel
@@ -47,7 +48,7 @@ import numpy as np
 
 from ..core.errors import InvalidInput
 
-__all__ = ["COLUMNS", "schema", "table", "load", "load_arrays"]
+__all__ = ["COLUMNS", "schema", "table", "load", "load_arrays", "extra_kinds"]
 
 COLUMNS = [
     "episode", "scenario", "frame", "settled", "vertices", "faces", "corners", "rest_vertices", "depth", "keypoints",
@@ -63,11 +64,26 @@ _ARRAYS = {
 }
 
 
-def schema():
+def _spec(name: str):
+    """(numpy dtype, dimensions) of a nested-list column, or None for a scalar column."""
+    if name.startswith("labels_"):
+        return _ARRAYS["labels"]
+    if name.startswith("counts_"):
+        return _ARRAYS["counts"]
+    return _ARRAYS.get(name)
+
+
+def extra_kinds(names) -> list[str]:
+    """The further kinds of a dataset's column names (``labels_K``)."""
+    return [n[len("labels_"):] for n in names if n.startswith("labels_")]
+
+
+def schema(more_kinds=()):
+    """The Arrow schema; ``more_kinds`` adds ``labels_K`` and ``counts_K`` columns after ``counts``."""
     import pyarrow as pa
 
     lst = pa.list_
-    return pa.schema([
+    fields = [
         ("episode", pa.int64()), ("scenario", pa.string()), ("frame", pa.int64()), ("settled", pa.bool_()),
         ("vertices", lst(lst(pa.float64()))), ("faces", lst(lst(pa.int32()))), ("corners", lst(pa.int64())),
         ("rest_vertices", lst(lst(pa.float64()))), ("depth", lst(lst(pa.float32()))),
@@ -76,7 +92,12 @@ def schema():
         ("corner_signs", pa.string()), ("on_wall", pa.int64()), ("binned", pa.int64()), ("method", pa.string()),
         ("seed", pa.int64()), ("params", pa.string()), ("origin", lst(pa.float64())), ("pixel", pa.float64()),
         ("camera_height", pa.float64()),
-    ])
+    ]
+    at = [f[0] for f in fields].index("counts") + 1
+    for k in more_kinds:
+        fields[at:at] = [(f"labels_{k}", lst(pa.string())), (f"counts_{k}", lst(pa.int64()))]
+        at += 2
+    return pa.schema(fields)
 
 
 def _nested(values: list[np.ndarray], dtype):
@@ -98,11 +119,12 @@ def _nested(values: list[np.ndarray], dtype):
     return pa.ListArray.from_arrays(np.concatenate([[0], np.cumsum(lengths)]).astype(np.int32), inner)
 
 
-def table(rows: list[dict]):
-    """The Arrow table of ``rows`` (dicts with every column of :data:`COLUMNS`)."""
+def table(rows: list[dict], more_kinds=()):
+    """The Arrow table of ``rows`` (dicts with every column of :data:`COLUMNS`, and
+    ``labels_K``/``counts_K`` for each of ``more_kinds``)."""
     import pyarrow as pa
 
-    sch = schema()
+    sch = schema(more_kinds)
     cols = []
     for field in sch:
         values = [r[field.name] for r in rows]
@@ -119,7 +141,7 @@ def _column(col, name: str) -> list:
     """The numpy arrays of one nested-list column of a record batch."""
     import pyarrow as pa
 
-    dtype, ndim = _ARRAYS[name]
+    dtype, ndim = _spec(name)
     if dtype is np.str_:
         return [np.asarray(x, dtype=str) for x in col.to_pylist()]
     offsets = col.offsets.to_numpy()
@@ -161,7 +183,7 @@ def load(path, columns: list[str] | None = None, batch_size: int = 64) -> Iterat
         cols = {}
         for name in want:
             col = batch.column(name)
-            cols[name] = _column(col, name) if name in _ARRAYS else col.to_pylist()
+            cols[name] = _column(col, name) if _spec(name) else col.to_pylist()
         for i in range(batch.num_rows):
             yield {name: cols[name][i] for name in want}
 

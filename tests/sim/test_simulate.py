@@ -35,7 +35,8 @@ def dataset(tmp_path_factory, store_path_n5):
 def test_rows_and_columns(dataset):
     out, info = dataset
     t = pq.read_table(out)
-    assert t.column_names == COLUMNS and t.num_rows == info["rows"] == 8
+    want = COLUMNS[:COLUMNS.index("counts") + 1] + ["labels_sigma", "counts_sigma"] + COLUMNS[COLUMNS.index("counts") + 1:]
+    assert t.column_names == want and t.num_rows == info["rows"] == 8
     rows = list(load(out))
     assert [r["episode"] for r in rows] == list(range(8))
     assert [r["scenario"] for r in rows] == [SCENARIOS[e % 6] for e in range(8)]
@@ -66,6 +67,8 @@ def test_labels_equal_the_mesh_route(dataset, store_path_n5):
             assert got.status_code == 200, got.text
             d = got.json()
             assert d["labels"] == r["labels"].tolist() and d["counts"] == r["counts"].tolist()
+            sigma = client.post("/v1/mesh/distribution", json={**body, "kind": "sigma"}).json()
+            assert sigma["labels"] == r["labels_sigma"].tolist() and sigma["counts"] == r["counts_sigma"].tolist()
             assert d["on_wall_count"] == r["on_wall"] if "on_wall_count" in d else len(d["on_wall"]) == r["on_wall"]
             # the zone image shows the zones of the route, at each pixel's vertex
             zone_of = np.array([-1 if z is None else d["labels"].index(z) for z in d["zones"]])
@@ -142,7 +145,7 @@ def test_bad_input(store_path_n5, tmp_path):
     with pytest.raises(InvalidInput, match="episodes must be an integer >= 1"):
         simulate("drop", 0, out, **kw)
     with pytest.raises(InvalidInput, match="unknown state kind 'snn'"):
-        simulate("drop", 1, out, kind="snn", **kw)
+        simulate("drop", 1, out, kinds=["sn", "snn"], **kw)
 
 
 def test_missing_simulator_says_how_to_install(store_path_n5, tmp_path, monkeypatch):
