@@ -120,6 +120,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_label_parser(sub, db)
     add_simulate_parser(sub, db)
+    from service.learn.cli import add_learn_parser
+
+    add_learn_parser(sub)
     return p
 
 
@@ -370,8 +373,14 @@ def _cmd_simulate(args) -> int:
     return cmd_simulate(args)
 
 
+def _cmd_learn(args) -> int:
+    from service.learn.cli import cmd_learn
+
+    return cmd_learn(args)
+
+
 _COMMANDS = {"build": _cmd_build, "tables": _cmd_tables, "export": _cmd_export, "serve": _cmd_serve, "label": _cmd_label,
-             "simulate": _cmd_simulate}
+             "simulate": _cmd_simulate, "learn": _cmd_learn}
 
 
 def _fail(message: str, status: int) -> int:

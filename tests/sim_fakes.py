@@ -72,3 +72,11 @@ def run_episode(scenario, seed, params=None):
                     "rest_vertices": rest, "settled": last and seed % 7 != 0, "frame": step or 0,
                     "scenario": scenario, "episode": None})
     return out
+
+
+def fake_dataset(path, store, episodes=24, size=32, seed=0):
+    """A ``clothstrata simulate`` dataset of the stand-in episodes (every scenario)."""
+    from service.label.simulate import SCENARIOS, simulate
+
+    return simulate(list(SCENARIOS), episodes, str(path), seed=seed, size=size, workers=1, database_url=store,
+                    runner="sim_fakes:run_episode", progress=False)
