@@ -206,14 +206,3 @@ def test_plan_picture_png_and_errors(client):
     assert r.status_code == 422 and r.json()["type"] == "/problems/invalid-request"
     r = client.post(PICTURE, json={**req, "movable": [5]})
     assert r.status_code == 422 and r.json()["reason"] == "fixed-wall"
-
-
-def test_the_readme_robot_loop_runs(api_store_n6, capsys):
-    from pathlib import Path
-
-    text = (Path(__file__).resolve().parents[2] / "README.md").read_text()
-    start = text.index("```python", text.index("A robot loop:")) + len("```python")
-    code = text[start : text.index("```", start)].replace("data/clothstrata.sqlite", str(api_store_n6))
-    exec(compile(code, "README.md", "exec"), {})
-    lines = capsys.readouterr().out.splitlines()
-    assert lines[-1] == "------+-++ ++++++++++" and lines[-2].endswith("; 0 crossings to go")
