@@ -33,7 +33,8 @@ from .middleware import ApiKeyGate, FastPath, RequestContext
 from .offload import BodyGate, WorkPool, run_sync
 from .openapi import openapi_schema, operation_id
 from .handlers import install_handlers
-from .routers import classify, meta, mesh, pictures, plans, states, strata, trajectories, transitions
+from ..ops.recognize import Recognizer
+from .routers import classify, meta, mesh, pictures, plans, recognize, states, strata, trajectories, transitions
 from .settings import Settings
 from .validation import reject_duplicates
 
@@ -57,6 +58,7 @@ TAGS = [
     {"name": "transitions", "description": "shortest sequences of wall crossings"},
     {"name": "states", "description": "states of a kind and their adjacency graph"},
     {"name": "mesh", "description": "the distribution of a mesh's vertices over states (m = 5)"},
+    {"name": "recognize", "description": "cloth states from a depth image, by a learned model (approximate)"},
     {"name": "meta", "description": "health, readiness, versions and the reproduced tables"},
 ]
 
@@ -110,9 +112,10 @@ def create_app(settings: Settings | None = None, service: Service | None = None)
     app.state.settings = settings
     app.state.store = store
     app.state.pool = pool
+    app.state.recognizer = Recognizer(settings.model)
     install_handlers(app)
     install_docs(app)
-    for module in (classify, strata, transitions, plans, states, mesh, pictures, meta, trajectories):
+    for module in (classify, strata, transitions, plans, states, mesh, pictures, meta, trajectories, recognize):
         app.include_router(module.router, dependencies=[Depends(check_budget)])
     # added innermost first: RequestContext ends up outermost
     app.add_middleware(FastPath, routes={"/v1/classify": partial(classify.fast_answer, app.state)})

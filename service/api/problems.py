@@ -19,6 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from ..core.errors import ClothstrataError, CoincidentPoints, InvalidInput, InvalidSigns, NoPlan, NotRealisable
 from ..core.graph.atlas import NoPath, NotAStratum
 from ..ops import NotStored, PayloadTooLarge
+from ..ops.recognize import ModelUnavailable
 from ..store.errors import StoreError, StoreUnavailable
 from .logs import REQUEST_ID
 
@@ -164,6 +165,14 @@ PROBLEMS = {
             "The request's work did not finish within the server's deadline (/v1/meta `limits.deadline_ms`) "
             "and was stopped: split it into smaller requests.",
         ),
+        ProblemType(
+            "model-unavailable",
+            503,
+            "No state model",
+            "POST /v1/recognize needs a model trained by `clothstrata learn`, named by the server's "
+            "CLOTHSTRATA_MODEL setting: none is configured, or the configured file cannot be used (not a "
+            "model, another format version); `detail` says which and what to do.",
+        ),
         ProblemType("docs-unavailable", 503, "Docs unavailable", "The Swagger UI / ReDoc assets are not installed (the fastapi-offline package)."),
         ProblemType(
             "insufficient-storage",
@@ -287,6 +296,8 @@ def from_exception(exc: Exception) -> ProblemError:
         return ProblemError("invalid-signs", msg)
     if isinstance(exc, (NotAStratum, NotStored)):
         return ProblemError("not-found", msg)
+    if isinstance(exc, ModelUnavailable):
+        return ProblemError("model-unavailable", msg)
     if isinstance(exc, (InvalidInput, ClothstrataError)):
         return ProblemError("invalid-input", msg)
     raise TypeError(exc)

@@ -2,7 +2,8 @@
 
 ``CLOTHSTRATA_DATABASE_URL`` is the same variable the store and the CLI read (a SQLAlchemy URL
 or a SQLite file path; unset means ``data/clothstrata.sqlite`` under the current directory).
-Lists (``API_KEYS``, ``CORS_ORIGINS``) are comma-separated.
+Lists (``API_KEYS``, ``CORS_ORIGINS``) are comma-separated. ``CLOTHSTRATA_MODEL`` names a model
+file of ``clothstrata learn`` for ``POST /v1/recognize``.
 """
 
 from __future__ import annotations
@@ -39,6 +40,9 @@ class Settings(BaseSettings):
 
     database_url: str | None = Field(
         default=None, description="the store: SQLAlchemy URL or SQLite path (None: the default store)"
+    )
+    model: str | None = Field(
+        default=None, description="a state model from `clothstrata learn`, served by POST /v1/recognize (None: 503 there)"
     )
     host: str = "127.0.0.1"
     port: int = Field(default=8000, ge=0, le=65535)

@@ -35,7 +35,7 @@ def _operations(schema):
 def test_every_operation_is_documented(client):
     schema = client.get("/openapi.json").json()
     ops = list(_operations(schema))
-    assert len(ops) == 21  # the 11 of DESIGN.md, the mesh file upload, 3 pictures, 2 problem-type documents, plans/motion, pictures/plan, 2 trajectory routes
+    assert len(ops) == 22  # the 11 of DESIGN.md, the mesh file upload, 3 pictures, 2 problem-type documents, plans/motion, pictures/plan, 2 trajectory routes, recognize
     for path, method, op in ops:
         assert op.get("summary"), (path, method)
         assert op.get("description"), (path, method)
@@ -50,6 +50,8 @@ def test_every_operation_is_documented(client):
             content = op["requestBody"]["content"]
             if "multipart/form-data" in content:  # a file upload: its form documents each field
                 assert content["multipart/form-data"]["schema"]["properties"]["file"]["format"] == "binary", path
+            elif "application/json" not in content:  # a binary body (a depth image): each type described
+                assert all(c["schema"]["format"] == "binary" and c["description"] for c in content.values()), path
             else:
                 assert content["application/json"].get("examples"), path
     assert "HTTPValidationError" not in schema["components"]["schemas"]
@@ -59,8 +61,11 @@ def _cases(schema):
     """(method, url, query, json) for every combination of examples of every operation: in
     "Try it out" each parameter's example is picked independently."""
     for path, method, op in _operations(schema):
-        if "multipart/form-data" in op.get("requestBody", {}).get("content", {}):
+        content = op.get("requestBody", {}).get("content", {})
+        if "multipart/form-data" in content:
             continue  # file uploads: tests/api/test_mesh_files.py
+        if content and "application/json" not in content:
+            continue  # binary bodies only (a depth image): tests/api/test_recognize.py
         params = [p for p in op.get("parameters", []) if p.get("examples")]
         body_examples = op.get("requestBody", {}).get("content", {}).get("application/json", {}).get("examples")
         choices = [[(p, ex["value"]) for ex in p["examples"].values()] for p in params]

@@ -26,8 +26,16 @@ schema = schemathesis.openapi.from_asgi("/openapi.json", app, config=config)
 
 
 @pytest.fixture(scope="module", autouse=True)
-def _loaded_store(svc):
+def _loaded_store(svc, api_store_n6, tmp_path_factory):
+    from service.learn.model import train
+    from service.ops.recognize import Recognizer
+    from sim_fakes import fake_dataset
+
+    d = tmp_path_factory.mktemp("schemathesis_model")
+    fake_dataset(d / "poses.parquet", api_store_n6, episodes=8, size=16)
+    train(d / "poses.parquet", d / "states.model", estimators=5)
     app.state.store.service = svc
+    app.state.recognizer = Recognizer(str(d / "states.model"))  # POST /v1/recognize answers, not 503
     yield
     app.state.store.service = None
 
