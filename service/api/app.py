@@ -26,6 +26,7 @@ from fastapi.middleware.cors import CORSMiddleware
 
 from .. import __version__
 from ..ops import Service
+from . import drain
 from .budget import check_budget
 from .deps import StoreState
 from .docs import install_docs
@@ -88,6 +89,7 @@ def create_app(settings: Settings | None = None, service: Service | None = None)
     async def lifespan(app: FastAPI):
         # plain-def routes (GETs) share at most cpu_threads threads, like the heavy requests
         anyio.to_thread.current_default_thread_limiter().total_tokens = settings.cpu_threads
+        drain.install(pool, settings.shutdown_timeout)
         retry = None
         if store.service is None:
             await asyncio.to_thread(store.load)
@@ -96,7 +98,7 @@ def create_app(settings: Settings | None = None, service: Service | None = None)
         yield
         if retry is not None:
             retry.cancel()
-        pool.close()
+        pool.close(wait=1.0)  # after the drain: a thread still in work that never checks in is left behind
 
     app = FastAPI(
         title="clothstrata",

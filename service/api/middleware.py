@@ -19,6 +19,7 @@ so that a preflight never needs the key and every answer to an allowed origin ca
 
 from __future__ import annotations
 
+import asyncio
 import hmac
 import logging
 import os
@@ -27,7 +28,7 @@ import time
 from typing import Callable
 
 from .logs import ACCESS, REQUEST_ID
-from .offload import replay, send_problem
+from .offload import SHUTDOWN_DETAIL, replay, send_problem
 from .problems import OUT_OF_SPACE, out_of_space
 
 __all__ = ["RequestContext", "ApiKeyGate", "FastPath", "SECURITY_HEADERS", "OPEN_PATHS"]
@@ -96,6 +97,13 @@ class RequestContext:
 
         try:
             await self.app(scope, receive, send_with_headers)
+        except asyncio.CancelledError:
+            # uvicorn cancels what is left when its graceful shutdown runs out (a second SIGINT,
+            # or work past the drain): a 503 problem rather than its plain-text 500
+            if status != 0:
+                raise
+            log.warning("request cut by the shutdown", extra={"path": scope["path"]})
+            await send_problem(scope, send_with_headers, "shutting-down", SHUTDOWN_DETAIL, close=True)
         except Exception as exc:
             if out_of_space(exc):  # not a bug: one line, no traceback, and a 507
                 log.warning("out of space on %s %s: %s", scope["method"], scope["path"], exc)

@@ -21,6 +21,11 @@ the work's next :func:`~service.ops.deadline.checkpoint` stops it; when the clie
 the work is stopped the same way and nothing is sent. With ``max_pending`` heavy requests queued
 or running, the next one is refused at once with 503 and ``Retry-After`` (before its body is
 read).
+
+Draining (:meth:`WorkPool.drain`, on SIGTERM, see :mod:`service.api.drain`): the requests in
+flight keep running until their own deadline or the drain deadline, whichever comes first;
+those the drain deadline cuts answer 503 ``shutting-down`` (their work stops at its next
+checkpoint), and a request that arrives meanwhile is refused with the same 503 at once.
 """
 
 from __future__ import annotations
@@ -37,7 +42,7 @@ from typing import Any
 from ..ops.deadline import WorkCancelled, WorkToken, _current as _token_var
 from .problems import PROBLEM_JSON, deadline_response, problem_body
 
-__all__ = ["BodyGate", "WorkPool", "replay", "run_sync"]
+__all__ = ["BodyGate", "WorkPool", "replay", "run_sync", "SHUTDOWN_DETAIL"]
 
 log = logging.getLogger("clothstrata.api")
 
@@ -123,6 +128,8 @@ class WorkPool:
         self.timeout = timeout
         self.retry_after = retry_after
         self.pending = 0  # queued or running; only touched on the main event loop
+        self.draining = False
+        self._cuts: set[asyncio.Future] = set()  # one per request in flight: set when the drain cuts it
         self._queue: queue.SimpleQueue = queue.SimpleQueue()
         self._workers: list[threading.Thread] = []
         self._start_lock = threading.Lock()
@@ -138,12 +145,28 @@ class WorkPool:
                 t.start()
                 self._workers.append(t)
 
-    def close(self) -> None:
+    def close(self, wait: float = 5.0) -> None:
+        """Stop the worker threads, waiting at most ``wait`` seconds in all (they are daemons:
+        one stuck in work that never reaches a checkpoint does not hold the process)."""
         for _ in self._workers:
             self._queue.put(None)
+        end = time.monotonic() + wait
         for t in self._workers:
-            t.join(timeout=5)
+            t.join(timeout=max(end - time.monotonic(), 0))
         self._workers.clear()
+
+    def drain(self, seconds: float) -> None:
+        """Refuse new work; cut what is still running after ``seconds`` (call on the main loop)."""
+        if self.draining:
+            return
+        self.draining = True
+        log.info("draining: %d heavy requests in flight get up to %g s", self.pending, seconds)
+        asyncio.get_running_loop().call_later(seconds, self._cut_all)
+
+    def _cut_all(self) -> None:
+        for cut in list(self._cuts):
+            if not cut.done():
+                cut.set_result(None)
 
     def _work(self) -> None:
         loop = asyncio.new_event_loop()
@@ -184,8 +207,11 @@ class WorkPool:
         self.pending += 1
         self._queue.put(job)
         gone = loop.create_task(_disconnected(receive))
+        cut = loop.create_future()
+        self._cuts.add(cut)
         try:
-            done, _ = await asyncio.wait((future, gone), timeout=max(token.remaining, 0), return_when=asyncio.FIRST_COMPLETED)
+            done, _ = await asyncio.wait((future, gone, cut), timeout=max(token.remaining, 0),
+                                         return_when=asyncio.FIRST_COMPLETED)
             if future in done:
                 error = future.result()
                 if error is None:
@@ -193,22 +219,30 @@ class WorkPool:
                 if isinstance(error, WorkCancelled) and not job.sending:
                     return await deadline_response(scope)(scope, receive, send)
                 raise error
-            reason = "disconnected" if gone in done else "deadline"
+            reason = "disconnected" if gone in done else "shutdown" if cut in done else "deadline"
             with job.lock:
                 committed = job.sending
                 job.abandoned = not committed or reason == "disconnected"
             token.cancel(reason)
-            log.warning("work stopped: %s", "the client disconnected" if reason == "disconnected" else "deadline exceeded",
-                        extra={"path": scope.get("path"), "reason": reason})
-            if reason == "deadline":
+            log.warning("work stopped: %s", _STOPPED[reason], extra={"path": scope.get("path"), "reason": reason})
+            if reason != "disconnected":
                 if committed:  # the answer is already on its way: let it finish
                     error = await future
                     if error is not None and not isinstance(error, WorkCancelled):
                         raise error
                     return
+                if reason == "shutdown":
+                    return await send_problem(scope, send, "shutting-down", SHUTDOWN_DETAIL, close=True)
                 await deadline_response(scope)(scope, receive, send)
         finally:
             gone.cancel()
+            self._cuts.discard(cut)
+
+
+_STOPPED = {"disconnected": "the client disconnected", "deadline": "deadline exceeded",
+            "shutdown": "the server is shutting down and the drain time is over"}
+#: the detail of a request cut by the drain
+SHUTDOWN_DETAIL = "the server is shutting down and could not finish this request in its drain time; retry it"
 
 
 async def _disconnected(receive) -> None:
@@ -255,6 +289,9 @@ class BodyGate:
         if declared is not None and declared > self.max_body_bytes:
             return await self._too_large(scope, send, declared)
         path = scope.get("path", "")
+        if self.pool.draining:
+            return await send_problem(scope, send, "shutting-down", "the server is shutting down; retry the request",
+                                      headers=[(b"retry-after", b"1")], close=True)
         inline = path in self.inline_paths and declared is not None and declared <= self.inline_body_bytes
         if not inline and self.pool.full:
             log.warning("overloaded: %d heavy requests pending", self.pool.pending, extra={"path": path})

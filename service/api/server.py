@@ -84,8 +84,25 @@ def _protocol():
     return GuardedHttpToolsProtocol
 
 
-def run(settings: Settings | None = None, sock: socket.socket | None = None, **overrides) -> None:
-    """Serve until interrupted (``overrides`` as for :func:`settings_for` when no settings are given)."""
+def _supervisor():
+    """uvicorn's Multiprocess, closing its copy of the listening socket when it stops the
+    workers: else the kernel keeps queueing new connections that nobody will accept (they hang
+    instead of being refused)."""
+    from uvicorn.supervisors import Multiprocess
+
+    class Supervisor(Multiprocess):
+        def terminate_all(self) -> None:
+            for sock in self.sockets or ():
+                sock.close()
+            super().terminate_all()
+
+    return Supervisor
+
+
+def run(settings: Settings | None = None, sock: socket.socket | None = None, app=None, **overrides) -> None:
+    """Serve until interrupted (``overrides`` as for :func:`settings_for` when no settings are given).
+
+    ``app``: an app already built (tests); one worker process only."""
     settings = settings or settings_for(**overrides)
     sock = sock or bind(settings.host, settings.port)
     _raise_open_files_limit()
@@ -100,14 +117,15 @@ def run(settings: Settings | None = None, sock: socket.socket | None = None, **o
         proxy_headers=False,
         server_header=False,
         timeout_keep_alive=settings.keep_alive_timeout,
-        timeout_graceful_shutdown=5,
+        # the drain (service.api.drain) answers what shutdown_timeout cuts; uvicorn never cancels
+        timeout_graceful_shutdown=settings.shutdown_timeout + 3,
         limit_concurrency=settings.max_connections,
         backlog=2048,
     )
-    if settings.workers == 1:
+    if settings.workers == 1 or app is not None:
         from .app import create_app  # not before: the supervisor of several workers never builds an app
 
-        config = uvicorn.Config(create_app(settings), **common)
+        config = uvicorn.Config(app if app is not None else create_app(settings), **common)
         config.header_timeout = settings.header_timeout
         server = uvicorn.Server(config)
         server.run(sockets=[sock])
@@ -117,13 +135,13 @@ def run(settings: Settings | None = None, sock: socket.socket | None = None, **o
         common["timeout_worker_healthcheck"] = 30  # a worker loading the store on a busy machine is not dead
     config = uvicorn.Config("service.api.server:app_from_environment", factory=True, workers=settings.workers, **common)
     config.header_timeout = settings.header_timeout
-    from uvicorn.supervisors import Multiprocess
+    Supervisor = _supervisor()
 
     logging.getLogger("uvicorn.error").info("serving with %d worker processes", settings.workers)
-    if "target" in inspect.signature(Multiprocess).parameters:  # uvicorn < 0.30
-        Multiprocess(config, target=uvicorn.Server(config).run, sockets=[sock]).run()
+    if "target" in inspect.signature(Supervisor).parameters:  # uvicorn < 0.30
+        Supervisor(config, target=uvicorn.Server(config).run, sockets=[sock]).run()
     else:
-        Multiprocess(config, sockets=[sock]).run()
+        Supervisor(config, sockets=[sock]).run()
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -68,6 +68,10 @@ class Settings(BaseSettings):
 
     # time and concurrency (per worker process)
     request_timeout: float = Field(default=30.0, gt=0, description="deadline of a request's work, seconds (504 beyond)")
+    shutdown_timeout: float = Field(
+        default=30.0, gt=0,
+        description="on SIGTERM, requests in flight get this long to finish; those still running answer 503",
+    )
     cpu_threads: int = Field(default=2, ge=1, le=64, description="threads running heavy requests off the event loop")
     max_pending: int = Field(default=128, ge=1, description="heavy requests queued or running before 503 + Retry-After")
     retry_after: int = Field(default=1, ge=0, description="the Retry-After of a 503 when overloaded, seconds")
