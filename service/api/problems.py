@@ -120,7 +120,9 @@ PROBLEMS = {
             "No single-point motion plan takes the configuration to the target under the given movable "
             "points, box, clearance and step limit; `reason` is one of fixed-wall (the target needs a "
             "fixed point to move), unreachable, no-cell (the fixed points' lines bound no cell the target "
-            "needs), bounds, clearance, max-steps and not-found (the search budget ran out).",
+            "needs), bounds, clearance, max-steps, not-found (the search budget ran out) and success (the most probable "
+            "plan found is below `min_success`: `best` is its probability, `step` the step that limits it, `p_step` "
+            "that step's probability).",
         ),
         ProblemType(
             "payload-too-large",
@@ -285,7 +287,7 @@ def from_exception(exc: Exception) -> ProblemError:
     if isinstance(exc, PayloadTooLarge):
         return ProblemError("payload-too-large", msg)
     if isinstance(exc, NoPlan):
-        return ProblemError("no-plan", msg, reason=exc.reason)
+        return ProblemError("no-plan", msg, reason=exc.reason, **exc.extra)
     if isinstance(exc, NoPath):
         return ProblemError("no-path", msg, reason=exc.reason, reachable=exc.reachable)
     if isinstance(exc, NotRealisable):

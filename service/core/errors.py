@@ -64,9 +64,10 @@ class NoPlan(ClothstrataError):
     """No single-point motion plan reaches the target from this configuration under the given
     movable points, box, clearance and step limit; ``reason`` says which constraint failed."""
 
-    def __init__(self, message: str, reason: str):
+    def __init__(self, message: str, reason: str, **extra):
         super().__init__(message)
         self.reason = reason
+        self.extra = extra  # further members of the answer (e.g. the best probability found)
 
 
 class PayloadTooLarge(ClothstrataError):

@@ -14,11 +14,12 @@ from ..core.geometry.signs import encode, n_triples
 from .base import NotStored, ServiceBase
 from .deadline import checkpoint
 from .plan_draw import FORMATS, draw_plan
+from .uncertain import UncertainOps
 
 __all__ = ["PlanOps"]
 
 
-class PlanOps(ServiceBase):
+class PlanOps(UncertainOps, ServiceBase):
     def planner(self, n: int) -> Planner:
         """The planner of n points (one per stored n, built on first use)."""
         cache = self.__dict__.setdefault("_planners", {})
@@ -39,6 +40,10 @@ class PlanOps(ServiceBase):
         up: str | None = None,
         row_format: str | None = None,
         budget: int = DEFAULT_BUDGET,
+        noise: Mapping | None = None,
+        actuation: Mapping | None = None,
+        objective: str = "shortest",
+        min_success: float | None = None,
         _table: bool = False,
     ) -> dict:
         """A motion plan (see the API docs of ``POST /v1/plans/motion`` for the shapes).
@@ -47,7 +52,16 @@ class PlanOps(ServiceBase):
         1-based points (default: all); ``bounds`` is ``[[xmin, ymin], [xmax, ymax]]`` in table
         coordinates. Waypoints come back in the input's frame and row format: 3D points keep
         their height (and a 4th column its value).
+
+        Uncertainty (:mod:`service.ops.uncertain`): ``noise`` as classify's (how well the points
+        are seen), ``actuation`` ``{"sigma": s}`` or ``{"covariance": [[a, b], [b, d]]}`` (where a
+        placed point lands, around ``to``); each step then carries ``p_success`` and the plan
+        ``p_success``, ``p_start``, ``method``, ``bound``. ``objective="robust"`` places every
+        point where it most likely lands; ``min_success`` refuses a less probable plan.
         """
+        if actuation is not None and not target:
+            raise InvalidInput('actuation describes where a placed point of a plan lands: it needs a plan '
+                               'target ({"signs": ...} or {"state": ..., "kind": ...})')
         q, warnings = self._points(points, normal, up, row_format)
         rows = np.asarray(points, dtype=np.float64)
         n = q.shape[0]
@@ -71,12 +85,15 @@ class PlanOps(ServiceBase):
         if max_steps is not None and (not isinstance(max_steps, int) or max_steps < 0):
             raise InvalidInput(f"max_steps must be an integer >= 0; got {max_steps}")
         targets, target_state = self._plan_targets(atlas, target)
-        plan = self.planner(n).plan(q, targets, mov, float(clearance), box, max_steps, budget, tick=checkpoint)
+        unc, noise_spec = self._uncertainty(noise, actuation, n, objective, min_success)
+        plan = self.planner(n).plan(q, targets, mov, float(clearance), box, max_steps, budget, tick=checkpoint,
+                                    uncertainty=unc, objective=objective, min_success=min_success)
         lift = _lifter(rows, q, normal, up)
         if rows.shape[1] >= 3 and not isinstance(check_up(up, normal), str) and plan.steps:
             warnings.append("the waypoints are lifted from the table plane of a tilted normal in floats; "
                             "classify them again before relying on their exact signs")
         body = self._plan_body(atlas, plan, q, lift, target_state, warnings + plan.warnings)
+        body.update(self._plan_probabilities(atlas, q, plan, unc, noise_spec, objective))
         if _table:
             return body, q, plan, mov
         return body
@@ -132,6 +149,8 @@ class PlanOps(ServiceBase):
                 "crosses": crosses,
                 "reposition": s.triple is None,
                 "signs": self._signs(s.code, n),
+                "p_success": plan.success[len(steps)][0] if plan.success else 1.0,
+                "bound": plan.success[len(steps)][1] if plan.success else 0.0,
             })
             waypoints.append(lift.configuration(w).tolist())
         last = plan.steps[-1].code if plan.steps else None

@@ -28,6 +28,10 @@ def _run(svc, body: PlanRequest, picture: str | None = None):
         normal=body.normal,
         up=body.up,
         row_format=body.row_format,
+        noise=None if body.noise is None else body.noise.model_dump(),
+        actuation=None if body.actuation is None else body.actuation.model_dump(exclude_none=True),
+        objective=body.objective,
+        min_success=body.min_success,
     )
 
 
@@ -54,7 +58,15 @@ def _run(svc, body: PlanRequest, picture: str | None = None):
         "coordinates, that every point stays in), `max_steps`. When no plan exists the answer is "
         "a 422 `no-plan` problem whose `reason` says why: fixed-wall (the target needs a fixed "
         "point to move), no-cell (the lines through the fixed points bound no cell the target "
-        "needs), bounds, clearance, max-steps, unreachable or not-found."
+        "needs), bounds, clearance, max-steps, unreachable, not-found, or success.\n\n"
+        "Uncertainty: `actuation` (`{\"sigma\": s}` or `{\"covariance\": [[a, b], [b, d]]}`) says where a placed "
+        "point lands around `to`, `noise` (as for /v1/classify) how well the points are seen. Each step's "
+        "`p_success` is then the probability that the point lands in the planned cell, the Gaussian mass of a "
+        "convex polygon computed exactly up to `bound` (Owen's T function, not sampling); the other points' "
+        "noise enters to first order (see `model`). The plan's `p_success` is the product, `p_start` the "
+        "probability that the observed start stratum is the true one. `objective: robust` places each `to` where "
+        "it most likely lands and prefers the most probable of the shortest plans found; `min_success` refuses "
+        "a plan below it (`reason` success, with `best`, the probability found, and `step`, the step limiting it)."
     ),
     responses=responses(400, 404, 413, 422, 503),
 )

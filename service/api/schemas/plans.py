@@ -2,11 +2,29 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from .classify import Noise
 from .common import Coord, InPlane, Row, Signs, Strict, StrictInt, check_rows
 
-__all__ = ["PlanTarget", "PlanRequest", "PlanCrossing", "PlanStep", "PlanTargetState", "MotionPlan"]
+__all__ = ["PlanTarget", "PlanRequest", "PlanCrossing", "PlanStep", "PlanTargetState", "MotionPlan", "Actuation"]
+
+
+class Actuation(Strict):
+    """Where a placed point really lands: a Gaussian around `to` (table coordinates)."""
+
+    sigma: Coord | None = Field(default=None, description="one standard deviation in every direction (>= 0)")
+    covariance: list[list[Coord]] | None = Field(
+        default=None, min_length=2, max_length=2,
+        description="a 2x2 covariance [[a, b], [b, d]], symmetric positive definite")
+
+    @model_validator(mode="after")
+    def _one(self):
+        if (self.sigma is None) == (self.covariance is None):
+            raise ValueError("give exactly one of 'sigma' and 'covariance'")
+        return self
 
 
 class PlanTarget(Strict):
@@ -43,6 +61,27 @@ class PlanRequest(InPlane):
         "default: the points' bounding box grown by its diagonal (further only when a needed cell lies beyond)",
     )
     max_steps: StrictInt | None = Field(default=None, ge=0, description="at most this many steps (crossings and repositions)")
+    noise: Noise | None = Field(
+        default=None, description="how well the points are seen (as for /v1/classify): gives `p_start`, and the "
+        "other points' uncertainty enters each step's `p_success` (to first order)")
+    actuation: Actuation | None = Field(
+        default=None, description="where a placed point lands, around `to`: each step's `p_success` is the "
+        "probability that it lands in the planned cell")
+    objective: Literal["shortest", "robust"] = Field(
+        default="shortest", description="`shortest`: the fewest crossings; `robust`: the fewest crossings, each `to` "
+        "placed where it most likely lands in its cell, and the most probable of the shortest plans found "
+        "(needs `actuation` or `noise`)")
+    min_success: Coord | None = Field(
+        default=None, description="refuse (422 `no-plan`, reason `success`) a plan whose `p_success` is below this "
+        "probability in (0, 1]")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _actuation_needs_a_target(cls, data):
+        if isinstance(data, dict) and data.get("actuation") is not None and data.get("target") is None:
+            raise ValueError('actuation describes where a placed point of a plan lands: it needs a plan `target` '
+                             '({"signs": ...} or {"state": ..., "kind": ...})')
+        return data
 
     @model_validator(mode="after")
     def _rows(self):
@@ -64,6 +103,9 @@ class PlanStep(BaseModel):
     crosses: PlanCrossing | None = Field(description="the one wall the segment crosses; null for a reposition")
     reposition: bool = Field(description="a move inside the point's cell (no sign changes) that opens a later crossing")
     signs: str = Field(description="the stratum after the step")
+    p_success: float = Field(description="the probability that the moved point lands in the planned cell (1 when "
+                             "nothing is uncertain)")
+    bound: float = Field(description="|p_success - the exact Gaussian mass of the cell| <= bound")
 
     model_config = ConfigDict(populate_by_name=True)
 
@@ -87,3 +129,11 @@ class MotionPlan(BaseModel):
     start_clearance: float = Field(description="the same for the start configuration")
     distance: float = Field(description="the total distance moved, in table units")
     warnings: list[str]
+    objective: str = Field(description="`shortest` or `robust`")
+    p_success: float = Field(description="the product of the steps' `p_success`")
+    p_start: float = Field(description="the probability that the observed start stratum is the true one (1 without noise)")
+    p_start_method: str = Field(description="`exact` or `sampled` (classify's Monte-Carlo estimate)")
+    p_start_interval: float = Field(description="half-width at 95 % of `p_start` when sampled")
+    method: str = Field(description="how `p_success` is computed (`deterministic` when nothing is uncertain)")
+    bound: float = Field(description="|p_success - the product of the exact cell masses| <= bound")
+    model: str = Field(description="how to read the probabilities, in words")

@@ -35,6 +35,7 @@ from ..graph.atlas import Atlas, alignment
 from .movecells import cell_exists, far_box, incident, infeasible_core
 from .plansearch import DEFAULT_MARGIN, _middle, _Node, _Search
 from .planverify import verify_plan, verify_step
+from .robust import Uncertainty, step_success
 
 __all__ = [
     "Step",
@@ -46,7 +47,11 @@ __all__ = [
     "verify_plan",
     "DEFAULT_MARGIN",
     "DEFAULT_BUDGET",
+    "OBJECTIVES",
 ]
+
+#: what a plan optimises: the fewest crossings, or that and then the success probability
+OBJECTIVES = ("shortest", "robust")
 
 #: placement attempts (crossings and repositions tried) before the search gives up
 DEFAULT_BUDGET = 1500
@@ -84,6 +89,19 @@ class Plan:
     distance: float
     attempts: int
     warnings: list[str] = field(default_factory=list)
+    #: (p, bound) per step: the probability that it lands in its planned cell (1, 0 when exact)
+    success: list[tuple[float, float]] = field(default_factory=list)
+    method: str = "deterministic"
+
+    @property
+    def p_success(self) -> float:
+        """The product of the steps' probabilities (each step from its planned start)."""
+        return float(np.prod([p for p, _ in self.success])) if self.success else 1.0
+
+    @property
+    def bound(self) -> float:
+        """|p_success - the product of the exact masses| <= bound (each factor in [0, 1])."""
+        return float(sum(b for _, b in self.success))
 
     @property
     def length(self) -> int:
@@ -170,7 +188,9 @@ class Planner:
         return self._lru(key, lambda: crossing_distances(self.atlas, targets, movable, csr).tolist())
 
     def plan(self, points, targets, movable=None, clearance: float = 0.0, box=None,
-             max_steps: int | None = None, budget: int = DEFAULT_BUDGET, tick=None) -> Plan:
+             max_steps: int | None = None, budget: int = DEFAULT_BUDGET, tick=None,
+             uncertainty: Uncertainty | None = None, objective: str = "shortest",
+             min_success: float | None = None) -> Plan:
         """A plan from ``points`` (n, 2) floats into any of ``targets`` (stratum indices).
 
         ``movable``: 0-based points that may move (None: all); ``clearance``: every point placed
@@ -178,7 +198,11 @@ class Planner:
         diagonal of ``points``) from every wall through it; ``box`` (x0, y0, x1, y1): where points
         may go (default: the bounding box grown by its diagonal); ``max_steps``: at most this many
         steps; ``tick``: called every few placements (a request's deadline check may raise
-        there). Raises :class:`NoPlan` (or :class:`InvalidInput` for bad arguments)."""
+        there). ``uncertainty`` (:class:`~service.core.motion.robust.Uncertainty`): each step's success
+        probability is reported; ``objective="robust"`` places every point where it most likely
+        lands in its cell and prefers, among the plans of the shortest length found, the most
+        probable; ``min_success`` refuses a plan below it (NoPlan reason ``success``). Raises
+        :class:`NoPlan` (or :class:`InvalidInput` for bad arguments)."""
         atlas, n = self.atlas, self.n
         X0 = np.array(points, dtype=np.float64)
         if X0.shape != (n, 2) or not np.isfinite(X0).all():
@@ -193,6 +217,14 @@ class Planner:
             raise InvalidInput(f"movable points must be a non-empty subset of 1..{n}")
         if not (np.isfinite(clearance) and clearance >= 0):
             raise InvalidInput("clearance must be a finite number >= 0")
+        if objective not in OBJECTIVES:
+            raise InvalidInput(f"objective must be one of {', '.join(OBJECTIVES)}; got {objective!r}")
+        unc = uncertainty if uncertainty is not None else Uncertainty()
+        if objective == "robust" and not unc.any:
+            raise InvalidInput('objective "robust" needs something to be robust against: give actuation '
+                               '({"sigma": s} or {"covariance": [[a, b], [b, d]]}) or noise')
+        if min_success is not None and not (np.isfinite(min_success) and 0 < min_success <= 1):
+            raise InvalidInput(f"min_success is a probability in (0, 1]; got {min_success}")
         lo, hi = X0.min(axis=0), X0.max(axis=0)
         scale = float(np.hypot(*(hi - lo)))
         default_box = box is None
@@ -227,14 +259,15 @@ class Planner:
                 box = self._widen(X0, box)
                 default_box = False
         args = (self, X0, signs, src, targets, dist, mov, clearance, box, scale, max_steps, budget)
+        robust = unc if objective == "robust" else None
         search = _Search(*args)
-        search.tick = tick
+        search.tick, search.robust = tick, robust
         goal = search.run()
         if goal is None and default_box:
             # a needed cell may lie beyond the default box: retry where every cell reaches
             box = self._widen(X0, box)
             search = _Search(*args[:8], box, *args[9:11], max(budget - search.attempts, budget // 3))
-            search.tick = tick
+            search.tick, search.robust = tick, robust
             goal = search.run()
         if goal is None:
             if cands.size > _PRECHECK:
@@ -242,7 +275,28 @@ class Planner:
             if len(mov) == 1:
                 self._explain_single(X0, cands, mov[0], box, clearance)
             raise NoPlan(search.why(), "not-found")
-        return self._assemble(goal, X0, scale, shortest, start_clear, clearance, search.attempts)
+        plan = self._assemble(goal, X0, scale, shortest, start_clear, clearance, search.attempts)
+        if unc.any:
+            known = []
+            node = goal
+            while node.parent is not None:
+                known.append(node.success)
+                node = node.parent
+            known.reverse()
+            plan.success.extend(k if k is not None else step_success(w, s.move, unc)
+                                for k, s, w in zip(known, plan.steps, plan.waypoints))
+            object.__setattr__(plan, "method", unc.method)
+        if min_success is not None and plan.p_success < min_success:
+            worst = int(np.argmin([p for p, _ in plan.success])) if plan.success else None
+            raise NoPlan(
+                f"the most probable plan found reaches the target with probability {plan.p_success:.4g} "
+                f"< min_success {min_success:g}"
+                + ("" if worst is None else f"; step {worst + 1} (p{plan.steps[worst].move + 1}) limits it at "
+                   f"{plan.success[worst][0]:.4g}")
+                + ("" if objective == "robust" else '; objective "robust" may find a more probable one'),
+                "success", best=plan.p_success, step=None if worst is None else worst + 1,
+                p_step=None if worst is None else plan.success[worst][0])
+        return plan
 
     def _fixed_part(self, signs, mov):
         """code -> whether it agrees with ``signs`` on every triple without a movable point."""

@@ -11,11 +11,13 @@ from __future__ import annotations
 
 import heapq
 from dataclasses import dataclass, field
+from math import log
 
 import numpy as np
 
 from ..geometry.orientation import orientation_signs
 from .movecells import incident, pick
+from .robust import robust_point, step_success
 from .planverify import middle_exact
 
 __all__ = ["DEFAULT_MARGIN"]
@@ -24,6 +26,7 @@ __all__ = ["DEFAULT_MARGIN"]
 DEFAULT_MARGIN = 0.05
 _SLACK = 1e-9  # float safety factor on the required clearance
 _MAX_REPOSITIONS = 2  # in a row
+_ALTERNATIVES = 4  # plans of the shortest length a robust search compares
 
 
 @dataclass(eq=False)
@@ -38,6 +41,8 @@ class _Node:
     pos: int  # triple position crossed; -1 for a reposition or the start
     reps: int
     gens: list = field(default_factory=list)
+    logp: float = 0.0  # log success probability of the steps so far (robust searches only)
+    success: tuple | None = None  # (p, bound) of the step into this node (robust searches only)
 
 
 class _Search:
@@ -55,6 +60,8 @@ class _Search:
         self.tick = None
         self.best: dict = {}
         self.root = _Node(X0, signs, src, 0, 0, None, -1, -1, 0)
+        self.robust = None  # an Uncertainty: place each point where it most likely lands
+        self.found: list[_Node] = []
 
     def why(self) -> str:
         out = f"no single-point plan found after {self.attempts} placements"
@@ -88,6 +95,8 @@ class _Search:
         seq = 1
         while heap and self.attempts < budget:
             key, ng, st, _, phase, node = heapq.heappop(heap)
+            if self.found and w == 1 and key > self.found[0].g:
+                break  # no plan as short as those found is left
             if not node.gens:
                 node.gens = [self._successors(node, 0), self._successors(node, 1)]
             child = next(node.gens[phase], None)
@@ -99,10 +108,21 @@ class _Search:
             heapq.heappush(heap, (key, ng, st, seq, phase, node))
             seq += 1
             if child.index in self.targets:
-                return child
+                if self.robust is None:
+                    return child
+                # robust: a few more plans of the same length, within a small extra budget
+                if not self.found:
+                    budget = min(budget, self.attempts + max(8, self.attempts // 2))
+                if not self.found or child.g == self.found[0].g:
+                    self.found.append(child)
+                if len(self.found) >= _ALTERNATIVES:
+                    break
+                continue
             ck = child.g + w * self.dist[child.index]
             heapq.heappush(heap, (ck, -child.g, child.steps, seq, 0, child))
             seq += 1
+        if self.found:
+            return max(self.found, key=lambda c: (c.logp, -c.steps))
         return None
 
     def _successors(self, node: _Node, phase: int):
@@ -151,7 +171,13 @@ class _Search:
             return pos < 0 or self.p.n > 3 or _middle(node.X, X, m, self.p._triples[pos]) >= 0
 
         goal = self.goal if pos >= 0 else None
-        y = pick(node.X, m, want, self.box, self.scale, self.required, goal, exact)
+        y = succ = None
+        if self.robust is not None:
+            found = robust_point(node.X, m, want, self.box, self.robust, self.required, self.scale, exact)
+            if found is not None:
+                y, succ = found
+        if y is None:
+            y = pick(node.X, m, want, self.box, self.scale, self.required, goal, exact)
         if y is None:
             return None
         X[m] = y
@@ -163,7 +189,12 @@ class _Search:
         if self.best.get(key, 1 << 30) <= g:
             return None
         self.best[key] = g
-        return _Node(X, expect, v, g, node.steps + 1, node, m, pos, 0 if pos >= 0 else node.reps + 1)
+        child = _Node(X, expect, v, g, node.steps + 1, node, m, pos, 0 if pos >= 0 else node.reps + 1)
+        if self.robust is not None:
+            child.success = succ if succ is not None else step_success(X, m, self.robust)
+            p = child.success[0]
+            child.logp = node.logp + (log(p) if p > 0 else -1e300)
+        return child
 
 
 def _middle(before, after, m: int, tri) -> int:

@@ -13,7 +13,7 @@ from math import atan, erfc, pi, sqrt
 import numpy as np
 import pytest
 
-from service.success import gradient, mass, maximise, owens_t
+from service.core.motion.success import gradient, mass, maximise, owens_t
 
 Z999 = 3.2905267314919255  # two-sided 99.9 % normal quantile
 N = 100_000

@@ -140,40 +140,64 @@ def whiten(cov) -> np.ndarray:
     return np.array([[l00, 0.0], [l10, sqrt(d - l10 * l10)]])
 
 
+class Cell:
+    """The convex cell {a x + b y + c > 0 for each row of ``halfplanes``} in the coordinates
+    whitened by L around ``origin`` (w = L^-1 (x - origin)), its bounding edges found once: for
+    each line that bounds the cell, its unit inward normal nu, offset c (nu . w + c > 0) and the
+    interval [t1, t2] of the edge along u (the direction with the inside on its left), measured
+    from the foot of the origin (+-inf for rays)."""
+
+    def __init__(self, halfplanes, L: np.ndarray, origin=(0.0, 0.0)):
+        H = np.asarray(halfplanes, dtype=np.float64).reshape(-1, 3)
+        self.L = L
+        self.origin = np.asarray(origin, dtype=np.float64)
+        self.Linv = np.array([[1.0 / L[0, 0], 0.0], [-L[1, 0] / (L[0, 0] * L[1, 1]), 1.0 / L[1, 1]]])
+        n = H[:, :2] @ L  # (a, b) . (L w + o) + c = (L^T (a, b)) . w + (a, b) . o + c
+        norm = np.hypot(n[:, 0], n[:, 1])
+        nu = n / norm[:, None]
+        c = (H[:, :2] @ self.origin + H[:, 2]) / norm
+        self.nu_all, self.c_all = nu, c
+        k = len(c)
+        if k == 0:
+            self.nu, self.c, self.u = nu, c, nu
+            self.t1 = self.t2 = c
+            return
+        u = np.stack([nu[:, 1], -nu[:, 0]], axis=1)
+        foot = -c[:, None] * nu  # the point of line i nearest the origin
+        # line i at foot_i + t u_i; half-plane j needs t (nu_j . u_i) > -(nu_j . foot_i + c_j)
+        du = nu @ u.T  # [j, i]
+        rhs = -(nu @ foot.T + c[:, None])  # [j, i]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = rhs / du
+        lo = np.where(du > 0, t, -np.inf)
+        hi = np.where(du < 0, t, np.inf)
+        never = (du == 0) & (rhs >= 0)  # parallel and on the wrong side: no edge
+        # the same half-plane twice (the same line, the same side): the first one keeps the edge
+        same = (du == 0) & (rhs == 0) & ((nu @ nu.T) > 0)
+        idx = np.arange(k)
+        never &= ~(same & (idx[:, None] > idx[None, :]))
+        lo[idx, idx] = -np.inf
+        hi[idx, idx] = np.inf
+        never[idx, idx] = False
+        t1, t2 = lo.max(axis=0), hi.min(axis=0)
+        keep = (t1 < t2) & ~never.any(axis=0)
+        self.nu, self.c, self.u, self.t1, self.t2 = nu[keep], c[keep], u[keep], t1[keep], t2[keep]
+
+    def whiten(self, x) -> np.ndarray:
+        return self.Linv @ (np.asarray(x, dtype=np.float64) - self.origin)
+
+    def at(self, w) -> tuple:
+        """(h, nu, s1, s2, inside) seen from the whitened point w: h the signed distances of w to
+        the bounding lines (> 0 inside), s1 <= s2 the edge's ends from the foot of w."""
+        h = self.nu @ w + self.c
+        tu = self.u @ w
+        inside = bool((self.nu_all @ w + self.c_all > 0).all())
+        return h, self.nu, self.t1 - tu, self.t2 - tu, inside
+
+
 def _edges(mean, L, halfplanes):
-    """Whitened edges around the mean: (h, nu, s1, s2, inside) with h (k,) the signed distances
-    of the mean (> 0 inside), nu (k, 2) unit inward normals, s1 <= s2 (k,) the edge's ends along
-    u measured from the foot of the mean (+-inf for rays), only for lines that bound the cell."""
-    H = np.asarray(halfplanes, dtype=np.float64).reshape(-1, 3)
-    m = np.asarray(mean, dtype=np.float64)
-    if H.shape[0] == 0:
-        z = np.zeros(0)
-        return z, np.zeros((0, 2)), z, z, True
-    n = H[:, :2] @ L  # (a, b) . (L w + m) + c = (L^T (a, b)) . w + (a, b) . m + c
-    c = H[:, :2] @ m + H[:, 2]
-    norm = np.hypot(n[:, 0], n[:, 1])
-    nu = n / norm[:, None]
-    h = c / norm  # nu . w + h > 0, w whitened around the mean
-    inside = bool((h > 0).all())
-    u = np.stack([nu[:, 1], -nu[:, 0]], axis=1)
-    foot = -h[:, None] * nu  # the point of line i nearest the mean (origin)
-    # line i at foot_i + t u_i; half-plane j needs t (nu_j . u_i) > -(nu_j . foot_i + h_j)
-    du = nu @ u.T  # [j, i]
-    rhs = -(nu @ foot.T + h[:, None])  # [j, i]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = rhs / du
-    lo = np.where(du > 0, t, -np.inf)
-    hi = np.where(du < 0, t, np.inf)
-    never = (du == 0) & (rhs >= 0)  # parallel and on the wrong side: no edge
-    # the same half-plane twice (the same line, the same side): the first one keeps the edge
-    same = (du == 0) & (rhs == 0) & ((nu @ nu.T) > 0)
-    never &= ~(same & (np.arange(len(h))[:, None] > np.arange(len(h))[None, :]))
-    np.fill_diagonal(lo, -np.inf)
-    np.fill_diagonal(hi, np.inf)
-    never[np.diag_indices_from(never)] = False
-    s1, s2 = lo.max(axis=0), hi.min(axis=0)
-    keep = (s1 < s2) & ~never.any(axis=0)
-    return h[keep], nu[keep], s1[keep], s2[keep], inside
+    """The edges of the cell seen from ``mean`` (whitened by L around it): see :meth:`Cell.at`."""
+    return Cell(halfplanes, L, mean).at(np.zeros(2))
 
 
 def _boundary_fraction(nu: np.ndarray) -> float:
@@ -191,23 +215,24 @@ def _boundary_fraction(nu: np.ndarray) -> float:
     return float(gaps[inside].sum() / (2 * pi))
 
 
-def mass(mean, cov, halfplanes) -> tuple[float, float]:
+def mass(mean, cov, halfplanes, cell: Cell | None = None) -> tuple[float, float]:
     """(p, bound): the mass of N(mean, cov) over {x : a x + b y + c > 0 for every (a, b, c)},
     with |p - true mass| <= bound (see the module docstring). An empty list is the whole plane.
+    ``cell``: the same half-planes already whitened by ``cov`` (a :class:`Cell`), to reuse.
 
     A mean exactly on a line (h = 0) contributes a degenerate triangle (no mass) and the
     interior angle of the cell at the mean replaces [mean inside]."""
-    L = whiten(cov)
-    h, nu, s1, s2, inside = _edges(mean, L, halfplanes)
+    if cell is None:
+        cell = Cell(halfplanes, whiten(cov), mean)
+    L = cell.L
+    wm = cell.whiten(mean)
+    h, nu, s1, s2, inside = cell.at(wm)
     if h.size == 0:
         return (1.0 if inside else 0.0), 0.0
     on = h == 0
     if on.any():
-        H = np.asarray(halfplanes, dtype=np.float64).reshape(-1, 3)
-        hall = (H[:, :2] @ np.asarray(mean, dtype=np.float64) + H[:, 2])
-        n_all = H[:, :2] @ L
-        frac = 0.0 if (hall < 0).any() else _boundary_fraction(
-            n_all[hall == 0] / np.hypot(n_all[hall == 0, 0], n_all[hall == 0, 1])[:, None])
+        hall = cell.nu_all @ wm + cell.c_all
+        frac = 0.0 if (hall < 0).any() else _boundary_fraction(cell.nu_all[hall == 0])
         h, nu, s1, s2 = h[~on], nu[~on], s1[~on], s2[~on]
     else:
         frac = 1.0 if inside else 0.0
@@ -223,13 +248,22 @@ def mass(mean, cov, halfplanes) -> tuple[float, float]:
     # whitening's condition number; moving an edge by delta changes the mass by at most its
     # boundary density times delta, and an end moved by delta' (1 + s^2: an intersection of
     # nearly parallel lines far away is less precise) by the density there times delta'
-    kappa = 64.0 * _EPS * float(np.linalg.cond(L))
+    kappa = 64.0 * _EPS * _cond(L) * (1.0 + float(np.hypot(*wm)))
     dens = _INV_SQRT_2PI * np.exp(-0.5 * ah * ah)
     ends = sum(_INV_SQRT_2PI * np.exp(-0.5 * np.minimum(s * s, 1e300)) * (1.0 + np.minimum(s * s, 1e300))
                for s in (s1, s2))
     geom = float((dens * (np.abs(_phi_upper(s1) - _phi_upper(s2)) * (1.0 + ah) + ends)).sum()) * kappa
     bound = float(B.sum()) + 64.0 * _EPS * float(np.abs(dT).sum() + 1.0) + geom
     return min(1.0, max(0.0, p)), bound
+
+
+def _cond(L: np.ndarray) -> float:
+    """The 2-norm condition number of a 2x2 matrix (closed form)."""
+    a, b, c, d = L[0, 0], L[0, 1], L[1, 0], L[1, 1]
+    f = a * a + b * b + c * c + d * d
+    det = abs(a * d - b * c)
+    disc = sqrt(max(f * f - 4.0 * det * det, 0.0))
+    return sqrt((f + disc) / max(f - disc, 1e-300)) if det > 0 else float("inf")
 
 
 def _grad_w(h, nu, s1, s2) -> np.ndarray:
@@ -246,57 +280,94 @@ def gradient(mean, cov, halfplanes) -> np.ndarray:
     return np.linalg.solve(L.T, g)  # d/dm = L^-T d/dw
 
 
-def maximise(start, cov, halfplanes, box=None, iterations: int = 8) -> np.ndarray:
-    """A local maximiser of ``mass(., cov, halfplanes)`` over the mean, from ``start`` (inside
-    the cell), staying in the cell and in ``box`` (x0, y0, x1, y1) when given.
+def _grad_hess_w(h, nu, s1, s2) -> tuple[np.ndarray, np.ndarray]:
+    """(gradient, Hessian) of the mass in the whitened mean: each edge's end moves along u as
+    the foot of the mean does (ds/dmu = -u) and its offset h along nu (dh/dmu = nu)."""
+    dens = _INV_SQRT_2PI * np.exp(-0.5 * h * h)
+    dphi = _phi_upper(s1) - _phi_upper(s2)
+    e1 = _INV_SQRT_2PI * np.exp(-0.5 * np.minimum(s1 * s1, 1e300))
+    e2 = _INV_SQRT_2PI * np.exp(-0.5 * np.minimum(s2 * s2, 1e300))
+    u = np.stack([nu[:, 1], -nu[:, 0]], axis=1)
+    g = (nu * (dens * dphi)[:, None]).sum(axis=0)
+    Hs = -np.einsum("k,ki,kj->ij", h * dens * dphi, nu, nu) - np.einsum("k,ki,kj->ij", dens * (e2 - e1), nu, u)
+    return g, 0.5 * (Hs + Hs.T)
 
-    Gradient ascent in whitened coordinates with a line search on the sign of the directional
-    derivative (the mass is log-concave, so along a line it rises then falls)."""
-    L = whiten(cov)
-    H = np.asarray(halfplanes, dtype=np.float64).reshape(-1, 3)
+
+def maximise(start, cov, halfplanes, box=None, iterations: int = 16, cell: Cell | None = None) -> np.ndarray:
+    """A maximiser of ``mass(., cov, halfplanes)`` over the mean, from ``start`` (inside the
+    cell), staying in the cell and in ``box`` (x0, y0, x1, y1) when given.
+
+    Newton's method on the exact gradient and Hessian in whitened coordinates (a gradient step
+    where the Hessian is not negative definite), each step kept inside the feasible region and
+    halved while it overshoots the maximum along its direction. The mass is log-concave in the
+    mean, so the local maximum it converges to is the maximum over the convex feasible region."""
+    x = np.asarray(start, dtype=np.float64).copy()
+    if cell is None:
+        cell = Cell(halfplanes, whiten(cov), x)
+    if cell.c.size == 0:
+        return x
+    L = cell.L
+    F = np.asarray(halfplanes, dtype=np.float64).reshape(-1, 3)
     if box is not None:
         x0, y0, x1, y1 = box
-        H = np.concatenate([H, [[1.0, 0.0, -x0], [-1.0, 0.0, x1], [0.0, 1.0, -y0], [0.0, -1.0, y1]]])
-    A = H[:, :2]
-    x = np.asarray(start, dtype=np.float64).copy()
-    if H.shape[0] == 0:
-        return x
-    hp = halfplanes
+        F = np.concatenate([F, [[1.0, 0.0, -x0], [-1.0, 0.0, x1], [0.0, 1.0, -y0], [0.0, -1.0, y1]]])
+    FA = F[:, :2] @ L  # feasibility along a whitened step dw: F . x + c + t FA . dw > 0
+    w = cell.whiten(x)
 
-    def deriv(y, d):
-        h, nu, s1, s2, _ = _edges(y, L, hp)
-        return float(_grad_w(h, nu, s1, s2) @ d) if h.size else 0.0
+    def at(v):
+        h, nu, s1, s2, _ = cell.at(v)
+        return _grad_hess_w(h, nu, s1, s2)
 
+    g, Hs = at(w)
     for _ in range(iterations):
-        h, nu, s1, s2, _ = _edges(x, L, hp)
-        if h.size == 0:
+        g0, g1 = float(g[0]), float(g[1])
+        gn = sqrt(g0 * g0 + g1 * g1)
+        if not gn > 1e-14:
             break
-        g = _grad_w(h, nu, s1, s2)
-        gn = float(np.hypot(*g))
-        if not gn > 1e-300:
-            break
-        dw = g / gn
-        d = L @ dw  # the direction in table coordinates
-        # the longest step that stays strictly inside the feasible region
-        Ad = A @ d
-        slack = A @ x + H[:, 2]
+        a, b, d = float(Hs[0, 0]), float(Hs[0, 1]), float(Hs[1, 1])
+        det = a * d - b * b
+        if a < 0 and det > 1e-24 * (a * a + d * d):  # negative definite: the Newton step
+            dw = np.array([-(d * g0 - b * g1) / det, -(a * g1 - b * g0) / det])
+        else:
+            dw = g / gn
+        if not (g @ dw > 0):
+            dw = g / gn
+        slack = F[:, :2] @ x + F[:, 2]
+        # on the border of the feasible region (within 1e-6 standard deviations): climb along it
+        active = slack < 1e-6 * np.hypot(FA[:, 0], FA[:, 1])
+        if active.any():
+            for i in np.nonzero(active)[0].tolist():
+                if FA[i] @ dw < 0:
+                    a = FA[i] / float(np.hypot(*FA[i]))
+                    dw = g - (g @ a) * a  # the gradient projected on the border
+            if (FA[active] @ dw < -1e-12 * float(np.hypot(*dw))).any() or not (g @ dw > 0):
+                break  # a corner: every ascent leaves the region
+            e = dw / float(np.hypot(*dw))
+            curv = float(e @ Hs @ e)  # Newton along the border where it is concave, else 1 sd
+            dw = e * (float(g @ e) / -curv if curv < 0 else 1.0)
+        step = float(np.hypot(*dw))
+        if step > 2.0:  # at most two standard deviations per iteration
+            dw *= 2.0 / step
+            step = 2.0
+        rate = FA @ dw
         with np.errstate(divide="ignore"):
-            lim = np.where(Ad < 0, slack / -Ad, np.inf)
-        tmax = float(lim.min()) * (1.0 - 1e-9)
-        if not tmax > 0:
+            lim = np.where(rate < 0, slack / -rate, np.inf)
+        t = min(1.0, 0.9 * float(lim.min()))
+        if not t > 0:
             break
-        lo, hi = 0.0, min(tmax, 8.0)  # at most 8 standard deviations per iteration
-        if deriv(x + hi * d, dw) > 0:
-            x = x + hi * d
-            continue
-        for _ in range(18):  # the zero of the directional derivative
-            mid = 0.5 * (lo + hi)
-            if deriv(x + mid * d, dw) > 0:
-                lo = mid
-            else:
-                hi = mid
-        step = 0.5 * (lo + hi)
-        x = x + step * d
-        if step < 1e-6:
+        d0 = float(g @ dw)
+        for _ in range(30):
+            v = w + t * dw
+            g2, H2 = at(v)
+            # along dw the mass rises then falls: accept unless it overshoots the top by more
+            # than it climbed (the derivative there steeper downwards than it was upwards)
+            if float(g2 @ dw) >= -d0:
+                break
+            t *= 0.5
+        else:
+            break
+        x = x + t * (L @ dw)
+        w, g, Hs = v, g2, H2
+        if t * step < 1e-9:
             break
     return x
