@@ -62,7 +62,7 @@ def model_xml(rest: np.ndarray, faces: np.ndarray, graspable: Sequence[int], par
     return f"""<mujoco model="clothstrata-cloth">
   <option timestep="{params.timestep:.9g}" gravity="0 0 {-params.gravity:.9g}" integrator="Euler"
           solver="CG" tolerance="{params.solver_tolerance:.9g}" iterations="{int(params.solver_iterations)}"
-          cone="pyramidal"/>
+          cone="pyramidal" noslip_iterations="{int(params.noslip_iterations)}"/>
   <size memory="{max(64, 1 + len(rest) // 4)}M"/>
   <worldbody>
     <geom name="table" type="plane" size="0 0 1" friction="{mat.friction:.9g} 0.005 0.0001"/>
@@ -72,7 +72,8 @@ def model_xml(rest: np.ndarray, faces: np.ndarray, graspable: Sequence[int], par
       <edge equality="true" damping="{mat.edge_damping:.9g}" solref="{mat.stretch:.9g} 1"/>
       <elasticity young="{mat.bending:.9g}" poisson="0" thickness="{mat.thickness:.9g}"
                   elastic2d="bend" damping="{mat.bending_damping:.9g}"/>
-      <contact selfcollide="auto" friction="{mat.friction:.9g} 0.005 0.0001" condim="3"/>
+      <contact selfcollide="auto" friction="{mat.friction:.9g} 0.005 0.0001" condim="3"
+               solref="{mat.contact:.9g} 1"/>
     </flexcomp>
   </worldbody>
   <equality>
@@ -119,6 +120,8 @@ class ClothSim:
         self._grip = {v: k for k, v in enumerate(self.graspable)}
         self.steps = 0
         self.unstable = False
+        #: called after every step with this ClothSim (e.g. to record frames), or None
+        self.observer: Callable[["ClothSim"], None] | None = None
         self._bad = int(mujoco.mjtWarning.mjWARN_BADQACC)
 
     # -- pose ---------------------------------------------------------------------------------
@@ -153,6 +156,8 @@ class ClothSim:
         self.steps += 1
         if self.data.warning[self._bad].number:
             self.unstable = True
+        if self.observer is not None:
+            self.observer(self)
 
     def run(self, seconds: float) -> None:
         """Step for ``seconds`` of simulated time with whatever is grasped held still."""

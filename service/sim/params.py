@@ -27,6 +27,8 @@ class Material:
     - ``bending``: Young's modulus in Pa of the bending model (``elastic2d="bend"``), with the
       shell ``thickness`` below (default 2e3: limp, a fold stays folded).
     - ``bending_damping``: Rayleigh damping of the bending forces, in s (default 0.002).
+    - ``contact``: time constant in s of the contacts (MuJoCo ``solref``, at least twice the
+      time step): the smaller, the less a heap sinks into the table or itself (default 0.005).
     - ``friction``: sliding friction of cloth on cloth and on the table (default 0.8).
     - ``thickness``: in m; the flex radius (collision margin of vertices and triangles) is half
       of it, and two layers lie one thickness apart (default 0.004).
@@ -39,12 +41,13 @@ class Material:
     edge_damping: float = 0.001
     bending: float = 2e3
     bending_damping: float = 0.002
+    contact: float = 0.005
     friction: float = 0.8
     thickness: float = 0.004
     air_damping: float = 2.0
 
     def __post_init__(self):
-        for name in ("mass", "stretch", "bending", "friction", "thickness"):
+        for name in ("mass", "stretch", "bending", "contact", "friction", "thickness"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"material {name} must be a positive number, got {value!r}")
@@ -60,6 +63,8 @@ class SimParams:
 
     - ``timestep``: s (default 0.002; Euler integration, CG solver).
     - ``solver_tolerance``, ``solver_iterations``: MuJoCo's constraint solver (1e-4, 100).
+    - ``noslip_iterations``: MuJoCo's no-slip friction pass (default 3): without it soft
+      friction lets a heap creep for seconds and many drops never settle.
     - ``lift_height``: least height in m a carried vertex is lifted over its straight path
       (default 0.05); the arc is at least ``lift_ratio`` (0.5) of the distance carried high,
       so a corner fold's corner moves on about the semicircle of the ideal fold.
@@ -77,6 +82,7 @@ class SimParams:
     timestep: float = 0.002
     solver_tolerance: float = 1e-4
     solver_iterations: int = 100
+    noslip_iterations: int = 3
     lift_height: float = 0.05
     lift_ratio: float = 0.5
     speed: float = 0.5
@@ -97,12 +103,15 @@ class SimParams:
                 raise ValueError(f"{name} must be >= 0, got {value!r}")
         if self.timestep > 0.01:
             raise ValueError(f"timestep must be at most 0.01 s, got {self.timestep!r}")
-        if self.material.stretch < 2 * self.timestep:
-            raise ValueError(
-                f"material stretch ({self.material.stretch}) must be at least twice the "
-                f"timestep ({self.timestep})")
+        for name in ("stretch", "contact"):
+            if getattr(self.material, name) < 2 * self.timestep:
+                raise ValueError(
+                    f"material {name} ({getattr(self.material, name)}) must be at least twice the "
+                    f"timestep ({self.timestep})")
         if int(self.solver_iterations) < 1:
             raise ValueError("solver_iterations must be >= 1")
+        if int(self.noslip_iterations) < 0:
+            raise ValueError("noslip_iterations must be >= 0")
 
     def with_(self, **changes: Any) -> "SimParams":
         """A copy with some fields changed (``material`` may be a dict of its fields)."""
