@@ -13,8 +13,10 @@ class SimError(ClothstrataError):
     """Base class of the simulator's own errors."""
 
 
-class SimUnavailable(SimError, RuntimeError):
-    """The `mujoco` package is not installed (the message says how to install it)."""
+class SimUnavailable(SimError, ImportError):
+    """The `mujoco` package is not installed (the message says how to install it). An
+    ImportError, since modules that cannot work without MuJoCo (:mod:`service.sim.scenarios`)
+    raise it when imported."""
 
     def __init__(self, message: str = INSTALL_HINT):
         super().__init__(message)

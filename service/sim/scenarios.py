@@ -40,6 +40,9 @@ grid, centred, unturned), ``settled``, ``frame`` (the step it was taken at), ``s
 true, the MuJoCo version, simulated seconds, steps, wall seconds, every SimParams field).
 A last pose that did not settle within ``settle_time`` has ``settled`` False: keep it marked,
 do not use it as a resting pose.
+
+Importing this module needs MuJoCo: without the ``[sim]`` extra it raises
+:class:`SimUnavailable` (an ImportError) saying how to install it.
 """
 
 from __future__ import annotations
@@ -61,6 +64,8 @@ from .mesh import ClothMesh, grid_cloth
 from .primitives import Stage, plan
 
 __all__ = ["SCENARIOS", "Pose", "run_episode"]
+
+mujoco_module()  # an episode function that cannot run is no use: fail at import, with the hint
 
 SCENARIOS = ("drop", "corner-fold", "half-fold", "diagonal-fold", "flip", "crumple")
 _OWN = ("frames", "size", "grid")
