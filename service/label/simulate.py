@@ -100,7 +100,7 @@ def simulate_unit(database_url, runner: str, plan: Sequence[tuple[int, str, int]
             zones = np.array([-1 if z is None else index[z] for z in d["zones"]], dtype=np.int64)
             row = labelled[0]
             got = pose.get("params") if isinstance(pose, dict) else getattr(pose, "params", None)
-            pose_params = p if got is None else got  # what the simulator drew, when it says
+            pose_params = _steady(p if got is None else got)  # what the simulator drew, when it says
             rows.append({
                 "episode": episode, "scenario": scenario, "frame": frame, "settled": bool(_field(pose, "settled")),
                 "vertices": v, "faces": f.astype(np.int32), "corners": c, "rest_vertices": rest, "depth": r.depth,
@@ -114,6 +114,19 @@ def simulate_unit(database_url, runner: str, plan: Sequence[tuple[int, str, int]
                 rows[-1][f"labels_{more['kind']}"] = more["labels"]
                 rows[-1][f"counts_{more['kind']}"] = np.asarray(more["counts"], dtype=np.int64)
     return rows
+
+
+#: keys of the simulator's parameters that differ from run to run (timings): not written
+_VOLATILE = ("wall_seconds",)
+
+
+def _steady(params):
+    """``params`` without the run-dependent timings, so that a seed gives the same dataset."""
+    if isinstance(params, dict):
+        return {k: _steady(v) for k, v in params.items() if k not in _VOLATILE}
+    if isinstance(params, (list, tuple)):
+        return [_steady(v) for v in params]
+    return params
 
 
 def _jsonable(x):

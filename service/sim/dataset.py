@@ -26,8 +26,8 @@ counts         list<int64>                  vertices per state, in ``labels`` or
 
 plus, for every further kind K asked for (``clothstrata simulate`` labels sn and sigma by
 default), ``labels_K`` and ``counts_K``; ``m`` (5), ``corner_signs``, ``on_wall``, ``binned`` and ``method`` as ``clothstrata
-label`` writes them, ``seed`` (the episode's own seed), ``params`` (the scenario's parameters,
-JSON), and the camera: ``origin`` ([x0, y0] of the window, metres), ``pixel`` (metres per
+label`` writes them, ``seed`` (the episode's own seed), ``params`` (JSON: what the simulator drew for the
+episode and its settings, without run-dependent timings), and the camera: ``origin`` ([x0, y0] of the window, metres), ``pixel`` (metres per
 pixel), ``camera_height`` (the table's depth). Images are row-major: ``depth[r][c]`` is pixel
 (row r, column c), row 0 the far edge of the table (largest y).
 
