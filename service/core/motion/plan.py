@@ -32,6 +32,7 @@ from ..errors import InvalidInput, NoPath, NoPlan
 from ..geometry.orientation import orientation_signs
 from ..geometry.signs import decode_many, encode, n_triples, triples
 from ..graph.atlas import Atlas, alignment
+from .distoracle import ListDistances, target_distances
 from .movecells import cell_exists, far_box, incident, infeasible_core
 from .plansearch import DEFAULT_MARGIN, _middle, _Node, _Search
 from .planverify import verify_plan, verify_step
@@ -187,6 +188,15 @@ class Planner:
         csr = self.edges_for(movable)[0]
         return self._lru(key, lambda: crossing_distances(self.atlas, targets, movable, csr).tolist())
 
+    def oracle(self, targets: np.ndarray, movable: tuple[int, ...]):
+        """The distances the search reads (:mod:`service.core.motion.distoracle`), cached for
+        recent targets: read off the atlas's distance table when it has one (exact with every
+        point movable, else a lower bound), else a breadth-first search over the allowed walls."""
+        every = len(movable) == self.n
+        key = ("oracle", np.asarray(targets, dtype=np.int64).tobytes(), every)
+        found = self._lru(key, lambda: target_distances(self.atlas, targets, every))
+        return ListDistances(self.distances(targets, movable)) if found is None else found
+
     def plan(self, points, targets, movable=None, clearance: float = 0.0, box=None,
              max_steps: int | None = None, budget: int = DEFAULT_BUDGET, tick=None,
              uncertainty: Uncertainty | None = None, objective: str = "shortest",
@@ -238,8 +248,8 @@ class Planner:
             raise InvalidInput("the box does not contain the points: " + ", ".join(
                 f"p{i + 1} = ({X0[i, 0]:g}, {X0[i, 1]:g})" for i in out))
         targets = np.unique(np.asarray(list(targets), dtype=np.int64))
-        dist = self.distances(targets, mov)
-        shortest = dist[src]
+        dist = self.oracle(targets, mov)
+        shortest = dist[src] if dist.exact else self._shortest(src, targets, mov)
         if shortest < 0:
             try:
                 atlas.shortest_path(src, targets, movable=mov)
@@ -297,6 +307,13 @@ class Planner:
                 "success", best=plan.p_success, step=None if worst is None else worst + 1,
                 p_step=None if worst is None else plan.success[worst][0])
         return plan
+
+    def _shortest(self, src: int, targets: np.ndarray, mov) -> int:
+        """The exact fewest crossings over the walls ``mov`` may cross (a search), -1 if none."""
+        try:
+            return self.atlas.shortest_path(src, targets, movable=mov).length
+        except NoPath:
+            return -1
 
     def _fixed_part(self, signs, mov):
         """code -> whether it agrees with ``signs`` on every triple without a movable point."""

@@ -101,8 +101,8 @@ class _Search:
                 node.gens = [self._successors(node, 0), self._successors(node, 1)]
             child = next(node.gens[phase], None)
             if child is None:
-                if phase == 0:
-                    heapq.heappush(heap, (key + 1 + w, ng, st, seq, 1, node))
+                if phase == 0:  # away from the target: one crossing, and a bound w higher if exact
+                    heapq.heappush(heap, (key + 1 + (w if self.dist.exact else 0), ng, st, seq, 1, node))
                     seq += 1
                 continue
             heapq.heappush(heap, (key, ng, st, seq, phase, node))
@@ -126,11 +126,14 @@ class _Search:
         return None
 
     def _successors(self, node: _Node, phase: int):
+        self.dist.around(node.index)
         d = self.dist[node.index]
-        want = d - 1 if phase == 0 else d + 1
+        # towards the target (d - 1), then away: d + 1 for exact distances, d or d + 1 for a
+        # lower bound (which two adjacent strata may share)
+        want, least = (d - 1, d - 1) if phase == 0 else (d + 1, d + 1 if self.dist.exact else d)
         order = sorted(self.mov, key=lambda m: (m != node.move, m))
         for v, e in self.adj[node.index]:
-            if not self.edge_ok[e] or self.dist[v] != want:
+            if not self.edge_ok[e] or not max(least, 0) <= self.dist[v] <= want:
                 continue
             if self.max_steps is not None and node.steps + 1 + self.dist[v] > self.max_steps:
                 continue

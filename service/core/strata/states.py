@@ -137,14 +137,29 @@ def subgroup_states(codes: np.ndarray, n: int, generators) -> np.ndarray:
 
 
 def refine(codes: np.ndarray, *keys: np.ndarray) -> np.ndarray:
-    """Label codes of the partition 'equal on every key': each group's lowest code."""
+    """Label codes of the partition 'equal on every key': each group's lowest code.
+
+    One lexsort of the keys with the codes last (each group's lowest code comes first in it)
+    and a diff of the sorted keys: the groups of ``np.unique(axis=0)``, which sorts the rows
+    as void records, several times faster at n = 7.
+
+    >>> refine(np.array([5, 6, 7, 8]), np.array([1, 2, 1, 2]), np.array([0, 0, 0, 1])).tolist()
+    [5, 6, 5, 8]
+    """
     codes = np.asarray(codes, dtype=np.int64)
-    stacked = np.stack([np.asarray(k, dtype=np.int64) for k in keys], axis=1)
-    _, group = np.unique(stacked, axis=0, return_inverse=True)
-    group = group.reshape(-1)
-    low = np.full(group.max() + 1, np.iinfo(np.int64).max, dtype=np.int64)
-    np.minimum.at(low, group, codes)
-    return low[group]
+    cols = [np.asarray(k, dtype=np.int64).reshape(-1) for k in keys]
+    if codes.size == 0:
+        return codes.copy()
+    order = np.lexsort([codes, *cols[::-1]])  # the last key sorts first
+    start = np.zeros(codes.size, dtype=bool)
+    start[0] = True
+    for k in cols:
+        ks = k[order]
+        start[1:] |= ks[1:] != ks[:-1]
+    group = np.cumsum(start) - 1
+    out = np.empty_like(codes)
+    out[order] = codes[order][np.flatnonzero(start)][group]
+    return out
 
 
 def _prefix_labels(codes: np.ndarray, n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
