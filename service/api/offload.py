@@ -81,7 +81,7 @@ class _Job:
     """One request handed to a worker thread."""
 
     __slots__ = ("app", "scope", "body", "send", "loop", "token", "context", "future", "lock", "sending",
-                 "abandoned", "body_given", "head")
+                 "abandoned", "body_given", "head", "complete")
 
     def __init__(self, app, scope, body: bytes, send, loop, token: WorkToken, future: asyncio.Future):
         self.app, self.scope, self.body, self.send, self.loop = app, scope, body, send, loop
@@ -93,6 +93,7 @@ class _Job:
         self.abandoned = False  # the main loop answered (504) or the client left: drop what the worker sends
         self.body_given = False
         self.head = None  # the response start, sent with the first body message
+        self.complete = False  # the whole answer has been sent (the server then reports a "disconnect")
 
     # the ASGI receive and send of the app inside the worker (run on the worker's own loop)
     async def receive(self) -> dict:
@@ -117,6 +118,8 @@ class _Job:
     async def _send_all(self, messages: list[dict]) -> None:
         for message in messages:
             await self.send(message)
+            if message["type"] == "http.response.body" and not message.get("more_body", False):
+                self.complete = True
 
 
 class WorkPool:
@@ -220,6 +223,13 @@ class WorkPool:
                     return await deadline_response(scope)(scope, receive, send)
                 raise error
             reason = "disconnected" if gone in done else "shutdown" if cut in done else "deadline"
+            if reason == "disconnected" and job.complete:
+                # not a client that left: once the answer is complete the server's receive()
+                # says "disconnect" at once, often before the worker thread has reported back
+                error = await future
+                if error is not None and not isinstance(error, WorkCancelled):
+                    raise error
+                return
             with job.lock:
                 committed = job.sending
                 job.abandoned = not committed or reason == "disconnected"

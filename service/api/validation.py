@@ -58,8 +58,13 @@ def describe(value: Any) -> str:
 
 
 def closest(word: str, names: Iterable[str]) -> str | None:
-    """The known name nearest to ``word`` (difflib), if any is close enough."""
-    matches = difflib.get_close_matches(word, sorted(names), n=1, cutoff=0.6)
+    """The known name nearest to ``word`` (difflib), if any is close enough; a name that differs
+    only in case (``Points``, ``Up``) first."""
+    names = sorted(names)
+    same = [n for n in names if n.lower() == word.lower()]
+    if same:
+        return same[0]
+    matches = difflib.get_close_matches(word, names, n=1, cutoff=0.6)
     if not matches and len(word) >= 2:  # "conf" -> "configurations": a prefix is close too
         prefixed = sorted(n for n in names if n.startswith(word) or word.startswith(n))
         matches = prefixed[:1]
@@ -207,7 +212,9 @@ def _one_branch(errors: list[dict]) -> list[dict]:
     for _ in range(8):  # nested unions: one level per pass
         tagged = []
         for i, e in enumerate(errors):
-            t = next((j for j, x in enumerate(e["loc"]) if j > 0 and _is_tag(x)), None) if e["loc"][:1] == ["body"] else None
+            # the key of an unknown field is never a tag, even capitalised (`Points`)
+            last = len(e["loc"]) - (e.get("type") == "extra_forbidden")
+            t = next((j for j, x in enumerate(e["loc"][:last]) if j > 0 and _is_tag(x)), None) if e["loc"][:1] == ["body"] else None
             if t is not None:
                 tagged.append((i, tuple(e["loc"][:t]), e["loc"][t]))
         if not tagged:

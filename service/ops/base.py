@@ -90,13 +90,15 @@ class ServiceBase:
         try:
             return self.atlases[n]
         except KeyError:
-            raise NotStored(f"no stored stratification for n={n}; the store holds {self._held()}") from None
+            raise NotStored(f"no stored stratification for n={n}; the store holds {self._held(n)}") from None
 
-    def _held(self) -> str:
+    def _held(self, n: int | None = None) -> str:
+        """What the store holds, and for an ``n`` it could hold, how to build it."""
         ns = self.n_values
-        if ns == list(range(ns[0], ns[-1] + 1)):
-            return f"n = {ns[0]}..{ns[-1]}"
-        return "n in {" + ", ".join(map(str, ns)) + "}"
+        held = f"n = {ns[0]}..{ns[-1]}" if ns == list(range(ns[0], ns[-1] + 1)) else "n in {" + ", ".join(map(str, ns)) + "}"
+        if n is not None and ns[-1] < n <= 7:
+            held += f" (build n = {n} with `clothstrata build --n-max {n}`)"
+        return held
 
     @staticmethod
     def _signs(code: int, n: int) -> str:
@@ -135,7 +137,7 @@ class ServiceBase:
             )
         if n not in self.atlases:
             raise NotStored(
-                f"no stored stratum for n={n}: the store holds {self._held()}"
+                f"no stored stratum for n={n}: the store holds {self._held(n)}"
                 + ("; the signs pass every 4- and 5-point relation" if n <= 12 else "")
             )
         atlas = self.atlases[n]

@@ -142,7 +142,7 @@ class ClassifyOps(ServiceBase):
         if n not in self.atlases:
             if n <= MAX_CODE_N and not degenerate.any():
                 out["states"] = {"sn": to_string(sn_label(s))}
-            out["note"] = f"no stored stratum exists for n={n}: the store holds {self._held()}"
+            out["note"] = f"no stored stratum exists for n={n}: the store holds {self._held(n)}"
             return out
         atlas = self.atlases[n]
         if not degenerate.any():
@@ -193,7 +193,7 @@ class ClassifyOps(ServiceBase):
         names = ", ".join(f"p{i + 1}" for i in occluded)
         out = self._classify_answer(n, "".join(chars.tolist()), wall, warnings, [i + 1 for i in occluded])
         if n not in self.atlases:
-            out["note"] = f"{names} occluded, and no stored stratum exists for n={n}: the store holds {self._held()}"
+            out["note"] = f"{names} occluded, and no stored stratum exists for n={n}: the store holds {self._held(n)}"
             return out
         atlas = self.atlases[n]
         found = atlas.consistent(s, unknown | wall)
@@ -236,7 +236,7 @@ class ClassifyOps(ServiceBase):
         """The ``probabilities`` member of a classify answer under noise."""
         n = q.shape[0]
         if n not in self.atlases:
-            raise NotStored(f"noise needs the stored strata of n={n}: the store holds {self._held()}")
+            raise NotStored(f"noise needs the stored strata of n={n}: the store holds {self._held(n)}")
         atlas = self.atlases[n]
         factors, samples, seed = spec
         est = estimate(q, factors, samples, seed, atlas.strat)

@@ -52,7 +52,8 @@ class MeshOps(ServiceBase):
         if v.ndim != 2:
             raise InvalidInput(f"vertices must be a list of [x, y] or [x, y, z]; got shape {list(v.shape)}")
         if v.shape[0] > self.limits.max_vertices:
-            raise PayloadTooLarge(f"a mesh has at most {self.limits.max_vertices} vertices; got {v.shape[0]}")
+            raise PayloadTooLarge(f"a mesh has at most {self.limits.max_vertices} vertices; got {v.shape[0]} "
+                                  f"(the server's setting CLOTHSTRATA_MAX_VERTICES; /v1/meta lists the limits)")
         if v.shape[0] < 5:
             raise InvalidInput(f"a mesh needs the 4 corners and at least one more vertex; got {v.shape[0]}")
         return project(v, normal, up), plane_warnings(v, up, normal)
@@ -143,7 +144,7 @@ class MeshOps(ServiceBase):
             return lambda codes: state[np.searchsorted(codes_all, codes)], np.unique(state), None
         if kind != "sn":
             raise NotStored(
-                f"kind {kind!r} for m={m} needs the n={m} store; the store holds {self._held()}. Without it "
+                f"kind {kind!r} for m={m} needs the n={m} store; the store holds {self._held(m)}. Without it "
                 f"only S_{m} labels (kind 'sn') can be computed"
             )
         sub_label = None
@@ -288,7 +289,8 @@ class MeshOps(ServiceBase):
         datas = [self._mesh_data(mesh["vertices"], mesh.get("faces")) for mesh in meshes]
         total = sum(len(md.vertices) for md in datas)
         if total > self.limits.max_vertices:
-            raise PayloadTooLarge(f"at most {self.limits.max_vertices} vertices in all; got {total}")
+            raise PayloadTooLarge(f"at most {self.limits.max_vertices} vertices in all; got {total} "
+                                  f"(the server's setting CLOTHSTRATA_MAX_VERTICES; /v1/meta lists the limits)")
         results, warnings = [], []
         for i, (mesh, md) in enumerate(zip(meshes, datas)):
             checkpoint()

@@ -66,7 +66,7 @@ class PlanOps(UncertainOps, ServiceBase):
         rows = np.asarray(points, dtype=np.float64)
         n = q.shape[0]
         if n not in self.atlases:
-            raise NotStored(f"no stored stratification for n={n}; the store holds {self._held()}")
+            raise NotStored(f"no stored stratification for n={n}; the store holds {self._held(n)}")
         atlas = self.atlases[n]
         if not (isinstance(clearance, (int, float)) and np.isfinite(clearance) and clearance >= 0):
             raise InvalidInput(f"clearance must be a finite number >= 0; got {clearance}")

@@ -106,7 +106,7 @@ def test_beyond_the_store(client):
     body = client.post("/v1/classify", json={"points": pts}).json()
     assert body["n"] == 7 and body["stored"] is False and body["stratum"] is None
     assert len(body["signs"]) == 35 and body["valid"] is True
-    assert body["note"] == "no stored stratum exists for n=7: the store holds n = 3..6"
+    assert body["note"] == "no stored stratum exists for n=7: the store holds n = 3..6 (build n = 7 with `clothstrata build --n-max 7`)"
     # the S_n label is the lowest relabelling: relabel the points and it must not change
     again = client.post("/v1/classify", json={"points": pts[::-1]}).json()
     assert again["states"] == body["states"] and again["signs"] != body["signs"]

@@ -46,7 +46,7 @@ def test_flat_and_nested_and_binary_bodies_agree(client):
         ("", {"x-shape": "12,3"}, b"\0" * 288, "query.corners: field required: corners=c1,c2,c3,c4 (0-based)"),
         ("corners=0,3,11", {"x-shape": "12,3"}, b"\0" * 288, "query.corners: corners needs 4 vertex indices; got 3"),
         ("corners=0,3,11,8&m=five", {"x-shape": "12,3"}, b"\0" * 288, "query.m: m='five' is not a number"),
-        ("corners=0,3,11,8&colour=red", {"x-shape": "12,3"}, b"\0" * 288, "query.colour: unknown parameter 'colour'"),
+        ("corners=0,3,11,8&colour=red", {"x-shape": "12,3"}, b"\0" * 288, "query.colour: unknown parameter `colour`; the parameters here are `up`, `normal`, `row_format`, `kind`, `m`, `tolerance`, `method`, `samples`, `seed`, `corners`, `format`"),
     ],
 )
 def test_binary_body_errors(client, query, headers, body, detail):

@@ -67,7 +67,7 @@ def test_no_noise_is_exact(client):
         ({"configurations": [PTS], "noise": {"sigma": 0.1}}, 422,
          "body: noise applies to one configuration ('points'), not to a batch"),
         ({"points": PTS + [[5, 5]], "noise": {"sigma": 0.1}}, 404,
-         "noise needs the stored strata of n=7: the store holds n = 3..6"),
+         "noise needs the stored strata of n=7: the store holds n = 3..6 (build n = 7 with `clothstrata build --n-max 7`)"),
     ],
 )
 def test_bad_noise(client, body, status, detail):

@@ -82,7 +82,7 @@ def test_occlusion_with_a_known_wall(client, svc):
 def test_beyond_the_store_and_batches(client):
     body = client.post("/v1/classify", json={"points": HEX + [None]}).json()
     assert body["stored"] is False and body["possible"] == {} and body["occluded"] == [7]
-    assert body["note"] == "p7 occluded, and no stored stratum exists for n=7: the store holds n = 3..6"
+    assert body["note"] == "p7 occluded, and no stored stratum exists for n=7: the store holds n = 3..6 (build n = 7 with `clothstrata build --n-max 7`)"
     batch = client.post("/v1/classify", json={"configurations": [HEX[:4], HEX[:3] + [None]]}).json()["results"]
     assert [b["signs"] for b in batch] == ["++++", "+???"]
 

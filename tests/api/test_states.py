@@ -74,7 +74,7 @@ def test_graph_loads_in_networkx(client):
 @pytest.mark.parametrize(
     "params, status, slug, detail",
     [
-        ({"n": 7}, 404, "not-found", "no stored stratification for n=7; the store holds n = 3..6"),
+        ({"n": 7}, 404, "not-found", "no stored stratification for n=7; the store holds n = 3..6 (build n = 7 with `clothstrata build --n-max 7`)"),
         ({"n": 4, "kind": "gamma_mn_4"}, 422, "invalid-input", "unknown state kind 'gamma_mn_4' for n=4; kinds: sn, sigma, cyclic"),
         ({"n": 2}, 422, "invalid-request", None),
         ({"n": "five"}, 422, "invalid-request", None),

@@ -79,7 +79,7 @@ def test_percent_encoded_plus(client):
             "+" * 35,
             404,
             "not-found",
-            "no stored stratum for n=7: the store holds n = 3..6; the signs pass every 4- and 5-point relation",
+            "no stored stratum for n=7: the store holds n = 3..6 (build n = 7 with `clothstrata build --n-max 7`); the signs pass every 4- and 5-point relation",
         ),
     ],
 )

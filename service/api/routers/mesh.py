@@ -25,7 +25,8 @@ from starlette.concurrency import run_in_threadpool
 from ...ops.deadline import current_token
 from ..deps import ServiceDep
 from ..examples import MESH, MESH_DISTANCE
-from ..problems import responses
+from ..problems import ProblemError, responses
+from ..validation import JSON_HINT, _is_json, closest
 from ..schemas import MeshDistance, MeshDistanceRequest, MeshDistribution, MeshRequest
 from ..schemas.mesh import MeshParams
 from ..vertices import split_vertices
@@ -136,7 +137,7 @@ def query_params(request: Request, model: type[BaseModel] = MeshParams, extra: t
     for name, value in raw.items():
         field = model.model_fields.get(name)
         if field is None:
-            raise _invalid((name,), f"unknown parameter {name!r}", "extra_forbidden", where="query")
+            raise _unknown(name, [*model.model_fields, *extra, "format"], "query", "parameter")
         values[name] = _coerce(name, value)
     try:
         params = model.model_validate(values)
@@ -144,6 +145,13 @@ def query_params(request: Request, model: type[BaseModel] = MeshParams, extra: t
         raise RequestValidationError([{**e, "loc": ("query", *e["loc"])} for e in exc.errors(include_url=False, include_input=False)]) from None
     out.update(params.model_dump())
     return out
+
+
+def _unknown(name: str, known, where: str, what: str) -> RequestValidationError:
+    """An unknown query parameter or form field, with the closest known name."""
+    guess = closest(name, known)
+    hint = f"; did you mean `{guess}`?" if guess else "; the " + what + "s here are " + ", ".join(f"`{k}`" for k in known)
+    return _invalid((name,), f"unknown {what} `{name}`{hint}", "extra_forbidden", where=where)
 
 
 def _coerce(name: str, value: str) -> Any:
@@ -215,7 +223,26 @@ _DISTANCE_BODY = {
 }
 
 
+_FILE_TYPES = ("multipart/form-data", "model/obj", "model/ply", "model/stl", "model/gltf-binary", "application/x-npz")
+
+
+def _json_only(media_type: str, content_type: str | None) -> None:
+    """415 unless the body is JSON (or binary vertices): a form or a mesh file is told where it goes."""
+    if media_type in _FILE_TYPES or media_type.startswith("model/"):
+        raise ProblemError(
+            "unsupported-media-type",
+            f"this route takes JSON (or the vertices alone as application/octet-stream or application/x-npy); "
+            f"a mesh file ({media_type}) goes to POST /v1/mesh/distribution/file, as a multipart `file` "
+            "or as the raw file with its media type",
+        )
+    if not _is_json(content_type):
+        got = f"got `{content_type}`" if content_type else "the request has no Content-Type"
+        raise ProblemError("unsupported-media-type", f"the body must be JSON: {JSON_HINT} ({got})")
+
+
 def _distribution(svc, body: bytes, media_type: str, headers, request: Request):
+    if media_type not in _BINARY:
+        _json_only(media_type, headers.get("content-type"))
     if media_type in _BINARY:
         vertices = binary_vertices(body, media_type, headers)
         params = query_params(request)
@@ -261,11 +288,12 @@ def _distribution(svc, body: bytes, media_type: str, headers, request: Request):
 )
 async def mesh_distribution(request: Request, svc: ServiceDep):
     body = await request.body()
-    media_type = request.headers.get("content-type", "application/json").split(";")[0].strip().lower()
+    media_type = request.headers.get("content-type", "").split(";")[0].strip().lower()
     return await run_work(_distribution, svc, body, media_type, request.headers, request)
 
 
-def _distance(svc, body: bytes):
+def _distance(svc, body: bytes, content_type: str | None = "application/json"):
+    _json_only((content_type or "").split(";")[0].strip().lower(), content_type)
     req = parse_json(MeshDistanceRequest, body)
     meshes = [
         {"vertices": vertex_array(m.vertices, m.dim, ("meshes", i, "vertices")), "corners": m.corners,
@@ -296,7 +324,7 @@ def _distance(svc, body: bytes):
 )
 async def mesh_distance(request: Request, svc: ServiceDep):
     body = await request.body()
-    return await run_work(_distance, svc, body)
+    return await run_work(_distance, svc, body, request.headers.get("content-type"))
 
 
 _FILE_FIELDS = {
@@ -371,6 +399,9 @@ async def mesh_distribution_file(request: Request, svc: ServiceDep):
         data = await upload.read()
         name = upload.filename or ""
         fields = {k: v for k, v in form.multi_items() if k != "file"}
+        for k in fields:
+            if k not in MeshParams.model_fields and k not in ("corners", "format"):
+                raise _unknown(k, ["file", "corners", "format", *MeshParams.model_fields], "body", "form field")
         fmt = fields.pop("format", None) or format_of(name, upload.content_type if upload.content_type != "application/octet-stream" else None)
         try:
             params = MeshParams.model_validate({k: _coerce(k, v) for k, v in fields.items() if k != "corners"})
