@@ -30,7 +30,7 @@ def run(capsys, *argv):
         (["export", "strata"], "the following arguments are required: --n"),
         (["export", "faces", "--n", "4"], "argument what: invalid choice: 'faces' (choose from 'strata', 'adjacencies')"),
         (["serve", "--port", "70000"], "argument --port: must be from 0 to 65535; got 70000"),
-        (["frobnicate"], "argument COMMAND: invalid choice: 'frobnicate' (choose from 'build', 'tables', 'export', 'serve', 'label')"),
+        (["frobnicate"], "argument COMMAND: invalid choice: 'frobnicate' (choose from 'build', 'tables', 'export', 'serve', 'label', 'simulate', 'learn')"),
         ([], "the following arguments are required: COMMAND"),
     ],
 )
