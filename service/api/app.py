@@ -26,6 +26,7 @@ from fastapi.middleware.cors import CORSMiddleware
 
 from .. import __version__
 from ..ops import Service
+from ..ops.render import shutdown_renderers
 from . import drain
 from .budget import check_budget
 from .deps import StoreState
@@ -99,6 +100,7 @@ def create_app(settings: Settings | None = None, service: Service | None = None)
         if retry is not None:
             retry.cancel()
         pool.close(wait=1.0)  # after the drain: a thread still in work that never checks in is left behind
+        shutdown_renderers()
 
     app = FastAPI(
         title="clothstrata",

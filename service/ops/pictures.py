@@ -8,21 +8,30 @@ SVG keeps text as ``<text>`` (``svg.fonttype = none``) and every drawn group car
 ``cell-<i>-<j>``; a state graph of more than 200 states draws its nodes and loops as one
 ``nodes`` and one ``self-loops`` group), so a test or a browser can find what was drawn; output is deterministic
 (fixed hash salt, no date).
+
+Every input that feeds the drawing is bounded, so that no picture draws for long or grows the
+heap by much (each about 3 s of CPU at most on one core): :data:`MAX_PICTURE_VERTICES` for a
+zone map, :data:`MAX_PICTURE_MESHES` and :data:`MAX_NAME` characters per name for a distance
+heatmap, :data:`MAX_TITLE` characters per title, :data:`MAX_PICTURE_STATES` for a state graph
+(its SVG; the PNG of up to that many is drawn as well). Under a request's deadline the drawing
+runs in a renderer process that is killed when the deadline passes (:mod:`service.ops.render`).
 """
 
 from __future__ import annotations
 
-import io
 import math
 from typing import Mapping, Sequence
 
 import numpy as np
 
-from ..core.errors import InvalidInput
+from ..core.errors import InvalidInput, PayloadTooLarge
 from ..core.geometry.frames import to_plane
+from .deadline import checkpoint
 from .mesh import MeshOps
+from .render import render_figure
 
-__all__ = ["PictureOps", "FORMATS", "MEDIA_TYPES"]
+__all__ = ["PictureOps", "FORMATS", "MEDIA_TYPES", "MAX_PICTURE_STATES", "MAX_PICTURE_VERTICES",
+           "MAX_PICTURE_MESHES", "MAX_NAME", "MAX_TITLE"]
 
 FORMATS = ("svg", "png")
 MEDIA_TYPES = {"svg": "image/svg+xml", "png": "image/png"}
@@ -30,6 +39,13 @@ _PALETTE = "tab20"
 #: the most states a state-graph picture draws (one marker each): every kind of n <= 6 and the
 #: smaller ones of n = 7 (sigma: 5696); cyclic at n = 7 (171228) would take minutes
 MAX_PICTURE_STATES = 6_000
+#: the most vertices a zone map draws (one marker each)
+MAX_PICTURE_VERTICES = 10_000
+#: the most meshes a distance heatmap draws (k x k cells with their values)
+MAX_PICTURE_MESHES = 16
+#: the longest name of a mesh on a heatmap's axes, and the longest title
+MAX_NAME = 40
+MAX_TITLE = 200
 _PER_NODE_MAX = 200  # up to this many states, each node and self-loop is its own SVG group
 
 
@@ -43,14 +59,23 @@ def _figure(width: float, height: float):
 
 
 def _render(fig, fmt: str) -> bytes:
-    import matplotlib
-
     if fmt not in FORMATS:
         raise InvalidInput(f"format is svg or png; got {fmt!r}")
-    buf = io.BytesIO()
-    with matplotlib.rc_context({"svg.fonttype": "none", "svg.hashsalt": "clothstrata", "path.simplify": False}):
-        fig.savefig(buf, format=fmt, metadata={"Date": None} if fmt == "svg" else {"Software": None}, bbox_inches="tight")
-    return buf.getvalue()
+    rc = {"svg.fonttype": "none", "svg.hashsalt": "clothstrata", "path.simplify": False}
+    options = {"metadata": {"Date": None} if fmt == "svg" else {"Software": None}, "bbox_inches": "tight"}
+    checkpoint()  # the work before the drawing may have used up the deadline
+    return render_figure(fig, fmt, rc, options)
+
+
+def _text(value, what: str, most: int) -> str:
+    """A label drawn on a picture: a string of at most ``most`` printable characters."""
+    if not isinstance(value, str):
+        raise InvalidInput(f"{what} must be a string; got {type(value).__name__}")
+    if len(value) > most:
+        raise InvalidInput(f"{what} has {len(value):,} characters; a picture draws at most {most}")
+    if not value.isprintable():
+        raise InvalidInput(f"{what} holds control characters (line breaks, tabs...); give one printable line")
+    return value
 
 
 def _colours(k: int):
@@ -71,7 +96,14 @@ class PictureOps(MeshOps):
         Drawn on the rest layout when there is one (``rest_vertices``, or an ``.npz``'s), else on
         the pose seen from above. ``mesh_args`` are those of :meth:`mesh_distribution`.
         """
+        if title is not None:
+            title = _text(title, "title", MAX_TITLE)
         md = self._mesh_data(vertices, mesh_args.pop("faces", None))
+        if len(md.vertices) > MAX_PICTURE_VERTICES:
+            raise PayloadTooLarge(
+                f"a zone map draws at most {MAX_PICTURE_VERTICES:,} vertices; the mesh has {len(md.vertices):,} "
+                "(POST /v1/mesh/distribution gives the zones of larger meshes)"
+            )
         d = self.mesh_distribution(md, corners, kind=kind, m=5, faces=md.faces, **mesh_args)
         rest = rest_vertices if rest_vertices is not None else md.rest_vertices
         if rest is not None:
@@ -165,12 +197,19 @@ class PictureOps(MeshOps):
         **mesh_args,
     ) -> bytes:
         """The distance matrix of several meshes as a heatmap with its values (Fig 13)."""
+        if len(meshes) > MAX_PICTURE_MESHES:
+            raise PayloadTooLarge(
+                f"a distance heatmap draws at most {MAX_PICTURE_MESHES} meshes; got {len(meshes)} "
+                "(POST /v1/mesh/distance gives the distances of more)"
+            )
+        if names is not None:
+            if len(names) != len(meshes):
+                raise InvalidInput(f"names has {len(names)} entries for {len(meshes)} meshes")
+            names = [_text(x, f"names[{i}]", MAX_NAME) for i, x in enumerate(names)]
         d = self.mesh_distance(meshes, kind, **mesh_args)
         dist = np.asarray(d["distances"])
         k = dist.shape[0]
-        if names is not None and len(names) != k:
-            raise InvalidInput(f"names has {len(names)} entries for {k} meshes")
-        names = list(names) if names is not None else [f"mesh {i}" for i in range(k)]
+        names = names if names is not None else [f"mesh {i}" for i in range(k)]
         size = max(4.0, 1.0 + 0.7 * k)
         fig = _figure(size + 1.5, size)
         ax = fig.add_subplot()
