@@ -36,7 +36,7 @@ from .offload import BodyGate, WorkPool, run_sync
 from .openapi import openapi_schema, operation_id
 from .handlers import install_handlers
 from ..ops.recognize import Recognizer
-from .routers import classify, meta, mesh, pictures, plans, recognize, states, strata, trajectories, transitions
+from .routers import classify, meta, mesh, pictures, plans, primitives, recognize, states, strata, trajectories, transitions
 from .settings import Settings
 from .validation import reject_duplicates
 
@@ -121,6 +121,8 @@ def create_app(settings: Settings | None = None, service: Service | None = None)
     install_docs(app)
     for module in (classify, strata, transitions, plans, states, mesh, pictures, meta, trajectories, recognize):
         app.include_router(module.router, dependencies=[Depends(check_budget)])
+    app.include_router(primitives.router, dependencies=[Depends(check_budget)])
+    app.include_router(primitives.pictures_router, dependencies=[Depends(check_budget)])
     # added innermost first: RequestContext ends up outermost
     app.add_middleware(FastPath, routes={"/v1/classify": partial(classify.fast_answer, app.state)})
     app.add_middleware(
@@ -166,6 +168,9 @@ def _max_arrays(s: Settings) -> dict[str, tuple[int, str]]:
         "/v1/pictures/zones": one,
         "/v1/mesh/distance": many,
         "/v1/pictures/distances": many,
+        "/v1/mesh/apply": (2 * s.max_vertices + slack, f"at most {s.max_vertices:,} vertices (and as many rest vertices)"),
+        "/v1/mesh/plans": (2 * s.max_vertices + slack, f"at most {s.max_vertices:,} vertices (and as many in the target)"),
+        "/v1/pictures/mesh-plan": (2 * s.max_vertices + slack, f"at most {s.max_vertices:,} vertices (and as many in the target)"),
     }
 
 

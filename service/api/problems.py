@@ -18,7 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from ..core.errors import ClothstrataError, CoincidentPoints, InvalidInput, InvalidSigns, NoPlan, NotRealisable
 from ..core.graph.atlas import NoPath, NotAStratum
-from ..ops import NotStored, PayloadTooLarge
+from ..ops import NotStored, PayloadTooLarge, SimulatorUnavailable
 from ..ops.recognize import ModelUnavailable
 from ..store.errors import StoreError, StoreUnavailable
 from .logs import REQUEST_ID
@@ -129,6 +129,13 @@ PROBLEMS = {
             413,
             "Payload too large",
             "The body, a configuration, a batch or a mesh exceeds a documented limit (see /v1/meta `limits`).",
+        ),
+        ProblemType(
+            "simulator-unavailable",
+            501,
+            "Simulator not installed",
+            "`model: mujoco` runs the cloth simulator, an optional extra this server does not have: install it with "
+            "`pip install 'clothstrata[sim]'`, or use `model: ideal`.",
         ),
         ProblemType("method-not-allowed", 405, "Method not allowed", "The route exists but not with this method."),
         ProblemType(
@@ -286,6 +293,8 @@ def from_exception(exc: Exception) -> ProblemError:
         return store_problem("error", msg)
     if isinstance(exc, PayloadTooLarge):
         return ProblemError("payload-too-large", msg)
+    if isinstance(exc, SimulatorUnavailable):
+        return ProblemError("simulator-unavailable", msg)
     if isinstance(exc, NoPlan):
         return ProblemError("no-plan", msg, reason=exc.reason, **exc.extra)
     if isinstance(exc, NoPath):
@@ -341,6 +350,7 @@ STATUS_TEXT = {
         "Store unavailable (`store-unavailable`): `reason` says why, the server retries in the background; "
         "or busy (`overloaded`): retry after `Retry-After` seconds"
     ),
+    501: "Not implemented here (`simulator-unavailable`): the optional simulator is not installed",
     504: "Deadline exceeded (`deadline-exceeded`): the work took longer than /v1/meta `limits.deadline_ms` and was stopped",
 }
 

@@ -15,18 +15,21 @@ from .base import Limits, NotStored, PayloadTooLarge, describe_kind
 from .batch import BatchOps
 from .classify import ClassifyOps
 from .mesh import MeshOps
+from .meshplans import MeshPlanOps
 from .meta import MetaOps
 from .pictures import PictureOps
 from .plans import PlanOps
+from .primitives import SimulatorUnavailable
 from .states import StateOps
 from .strata import StrataOps
 from .trajectories import TrajectoryOps
 from .transitions import TransitionOps
 
-__all__ = ["Service", "Limits", "NotStored", "PayloadTooLarge", "describe_kind"]
+__all__ = ["Service", "Limits", "NotStored", "PayloadTooLarge", "SimulatorUnavailable", "describe_kind"]
 
 
-class Service(StrataOps, ClassifyOps, BatchOps, TransitionOps, StateOps, PictureOps, MeshOps, MetaOps, PlanOps, TrajectoryOps):
+class Service(StrataOps, ClassifyOps, BatchOps, TransitionOps, StateOps, PictureOps, MeshPlanOps, MeshOps, MetaOps, PlanOps,
+              TrajectoryOps):
     """Every query over a set of stratifications (one per n), loaded once.
 
     A thin facade: each concern lives in its own module of :mod:`service.ops` as a mixin over

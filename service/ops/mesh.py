@@ -93,9 +93,12 @@ class MeshOps(ServiceBase):
 
     def _mesh(
         self, vertices, corners, kind: str, m: int, normal, tolerance, faces=None, up=None, row_format=None,
-        method: str = "auto", samples: int | None = None, seed: int = 0,
+        method: str = "auto", samples: int | None = None, seed: int = 0, allow_coincident: bool = False,
     ) -> dict:
-        """The distribution as arrays: ``labels`` (K,) codes of n = m, ``counts`` (K,), and the rest."""
+        """The distribution as arrays: ``labels`` (K,) codes of n = m, ``counts`` (K,), and the rest.
+
+        Coincident corners are refused unless ``allow_coincident`` (a predicted pose: then every
+        vertex is on a wall, and the caller says why)."""
         if isinstance(m, bool) or m not in MESH_MS:
             raise InvalidInput(
                 f"m must be one of {', '.join(map(str, MESH_MS))} (the 4 corners and m - 4 vertices); got m={m!r}"
@@ -109,7 +112,7 @@ class MeshOps(ServiceBase):
         c, more = self._corners(md, corners, points.shape[0])
         warnings += more
         pairs = coincident_pairs(points[c])
-        if pairs:
+        if pairs and not allow_coincident:
             named = [(int(c[a]), int(c[b])) for a, b in pairs]
             raise CoincidentPoints(
                 "coincident corners: " + ", ".join(f"vertices {a} and {b}" for a, b in named), named

@@ -35,7 +35,7 @@ def _operations(schema):
 def test_every_operation_is_documented(client):
     schema = client.get("/openapi.json").json()
     ops = list(_operations(schema))
-    assert len(ops) == 22  # the 11 of DESIGN.md, the mesh file upload, 3 pictures, 2 problem-type documents, plans/motion, pictures/plan, 2 trajectory routes, recognize
+    assert len(ops) == 26  # the 11 of DESIGN.md, the mesh file upload, 3 pictures, 2 problem-type documents, plans/motion, pictures/plan, 2 trajectory routes, recognize, mesh/apply (and its file upload), mesh/plans, pictures/mesh-plan
     for path, method, op in ops:
         assert op.get("summary"), (path, method)
         assert op.get("description"), (path, method)

@@ -1,0 +1,102 @@
+"""POST /v1/mesh/plans and /v1/pictures/mesh-plan: plans between distributions (Fig 14)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cloth_grid import SHARED_MESHES, grid_cloth
+
+V, F, C = grid_cloth()
+BODY = {"vertices": V.tolist(), "faces": F.tolist(), "corners": C, "kind": "sigma"}
+
+
+def _target_of_corner_fold_2(svc):
+    """corner_fold_2's distribution (MuJoCo: p1 carried 40 % along the diagonal) when the simulated
+    poses are beside the repository, else that of the ideal corner fold on the generated cloth."""
+    path = SHARED_MESHES / "corner_fold_2.npz"
+    ideal = svc.apply_primitive(V, C, {"type": "corner-fold", "corner": 1, "to": [-0.06, -0.04]}, kind="sigma", faces=F)
+    if path.exists():
+        real = svc.mesh_distribution(str(path), None, kind="sigma")
+    else:
+        real = ideal["distribution"]
+    counts = {lab: n for lab, n in zip(real["labels"], real["counts"]) if n}
+    ideal_distance = float(np.linalg.norm(np.subtract(ideal["distribution"]["counts"], real["counts"])))
+    return counts, ideal_distance
+
+
+def test_plan_to_a_corner_fold_finds_one_corner_fold_at_least_as_close_as_the_ideal_one(client, svc):
+    counts, ideal_distance = _target_of_corner_fold_2(svc)
+    r = client.post("/v1/mesh/plans", json={**BODY, "target": {"counts": counts}, "max_steps": 1, "primitives": ["corner-fold"]})
+    assert r.status_code == 200, r.text
+    plan = r.json()
+    assert len(plan["steps"]) == 1 and plan["steps"][0]["primitive"]["type"] == "corner-fold"
+    assert plan["steps"][0]["primitive"]["corner"] == 1
+    assert plan["distance"] <= ideal_distance
+    assert plan["search"]["candidates_per_step"][0] >= 480
+    step = plan["steps"][0]
+    assert step["distance"] == plan["distance"]
+    got = np.array(step["distribution"]["counts"])
+    want = np.zeros(len(step["distribution"]["labels"]))
+    for lab, n in counts.items():
+        want[step["distribution"]["labels"].index(lab)] = n
+    assert float(np.linalg.norm(got - want)) == pytest.approx(plan["distance"])
+    # the step's pose is what /v1/mesh/apply predicts for its primitive
+    again = client.post("/v1/mesh/apply", json={**BODY, "primitive": step["primitive"]}).json()
+    assert again["vertices"] == step["vertices"] and again["distribution"]["counts"] == step["distribution"]["counts"]
+    # with every primitive type and more steps, never farther
+    more = client.post("/v1/mesh/plans", json={**BODY, "target": {"counts": counts}, "max_steps": 2}).json()
+    assert more["distance"] <= plan["distance"]
+
+
+def test_goals(client):
+    r = client.post("/v1/mesh/plans", json={**BODY, "target": {"goal": "corner-fold"}, "max_steps": 2}).json()
+    assert r["reached"] and r["distance"] == 0.0 and len(r["steps"]) == 1  # one grid corner fold is the goal itself
+    assert r["target"]["primitives"] == [{"type": "corner-fold", "corner": 1, "to": pytest.approx([-0.06, -0.04])}]
+    half = client.post("/v1/mesh/plans", json={**BODY, "target": {"goal": "half-fold"}, "max_steps": 1}).json()
+    assert half["target"]["degenerate"] and half["target"]["alternatives"] >= 2
+    assert "the goal half-fold lays a corner exactly on a corner or a wall" in half["warnings"][-1]
+    assert half["distance"] < half["start_distance"]
+
+
+def test_target_mesh_is_its_distribution(client, svc):
+    fold = svc.apply_primitive(V, C, {"type": "fold", "line": [[0.1, 0.2], [0.15, -0.2]]}, kind="sigma", faces=F)
+    r = client.post("/v1/mesh/plans", json={**BODY, "target": {"vertices": fold["vertices"]}, "max_steps": 1}).json()
+    assert r["target"] == {"kind": "mesh", "counts": fold["distribution"]["counts"]}
+    assert r["distance"] <= r["start_distance"]
+
+
+@pytest.mark.parametrize("extra, detail", [
+    ({"target": {"counts": {"+++": 3}}}, "target label '+++' has 3 signs; a state label of m = 5 has 10 (was the target computed with another m?)"),
+    ({"target": {"counts": {"+-+-+-+-+-": 3}}}, "target label '+-+-+-+-+-' is no sigma state of m = 5 (was the target computed with another kind?)"),
+    ({"target": {"goal": "half-fold"}, "m": 6}, "plans score the m = 5 distribution (one zone per vertex); got m=6"),
+])
+def test_bad_targets_are_422_saying_what_to_change(client, extra, detail):
+    r = client.post("/v1/mesh/plans", json={**BODY, **extra})
+    assert r.status_code == 422 and r.json()["type"] == "/problems/invalid-input"
+    assert detail in r.json()["detail"]
+
+
+@pytest.mark.parametrize("extra", [
+    {"target": {"goal": "fold-in-three"}},
+    {"target": {"goal": "half-fold"}, "max_steps": 7},
+    {"target": {"goal": "half-fold"}, "primitives": ["twist"]},
+    {"target": {"goal": "half-fold"}, "model": "mujoco"},
+    {"target": {}},
+])
+def test_schema_errors_are_422(client, extra):
+    r = client.post("/v1/mesh/plans", json={**BODY, **extra})
+    assert r.status_code == 422 and r.json()["type"] == "/problems/invalid-request"
+
+
+def test_plan_picture(client):
+    r = client.post("/v1/pictures/mesh-plan", json={**BODY, "target": {"goal": "corner-fold"}, "max_steps": 1, "title": "towel"})
+    assert r.status_code == 200 and r.headers["content-type"] == "image/svg+xml"
+    svg = r.text
+    for gid in ("histogram-0", "histogram-1", "corner-0-p1", "corner-1-p4", "on-wall-0"):
+        assert f'id="{gid}"' in svg, gid
+    assert "towel" in svg
+    png = client.post("/v1/pictures/mesh-plan?format=png", json={**BODY, "target": {"goal": "corner-fold"}, "max_steps": 1})
+    assert png.status_code == 200 and png.content[:8] == b"\x89PNG\r\n\x1a\n"
+    long = client.post("/v1/pictures/mesh-plan", json={**BODY, "target": {"goal": "corner-fold"}, "title": "x" * 201})
+    assert long.status_code == 422
