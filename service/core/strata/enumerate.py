@@ -26,7 +26,7 @@ import numpy as np
 from ..errors import InvalidInput
 from ..geometry.chirotope import relation_tables
 
-__all__ = ["enumerate_strata", "flip_candidates", "relations_hold", "ENUMERATE_N_MAX"]
+__all__ = ["enumerate_strata", "extend_codes", "flip_candidates", "relations_hold", "ENUMERATE_N_MAX"]
 
 #: largest n enumerated (n = 8 would hold ~2.6e8 strata: beyond what a store keeps in memory)
 ENUMERATE_N_MAX = 7
@@ -71,7 +71,15 @@ def _broken_rows(cols: list[np.ndarray], relations) -> np.ndarray | None:
 def _strata(n: int) -> np.ndarray:
     if n == 3:
         return np.asarray([0, 1], dtype=np.int64)
-    prev = _strata(n - 1)
+    return extend_codes(_strata(n - 1), n)
+
+
+def extend_codes(prev: np.ndarray, n: int) -> np.ndarray:
+    """Codes (sorted) of every valid sign vector of n points (n <= 8) whose first n - 1 points
+    have one of the valid sign vectors ``prev`` (sorted codes): their one-point extensions."""
+    prev = np.asarray(prev, dtype=np.int64)
+    if not 4 <= n <= 8:
+        raise InvalidInput(f"extensions are computed for 4 <= n <= 8; got {n}")
     base, T = comb(n - 1, 3), comb(n, 3)
     shifts = np.arange(base - 1, -1, -1, dtype=np.int64)
     cols = [((prev >> s) & 1).astype(np.uint8) for s in shifts.tolist()]

@@ -25,7 +25,7 @@ import numpy as np
 from ..errors import InvalidInput
 from ..geometry.signs import MAX_CODE_N, triples
 
-__all__ = ["sn_label_search", "sn_label_by_sublabels"]
+__all__ = ["sn_label_search", "sn_canonical", "sn_label_by_sublabels"]
 
 
 @lru_cache(maxsize=None)
@@ -64,7 +64,31 @@ def sn_label_search(signs: np.ndarray, n: int, chunk: int = 4096) -> np.ndarray:
     return out
 
 
-def _search(s: np.ndarray, n: int) -> np.ndarray:
+def sn_canonical(signs: np.ndarray, n: int, chunk: int = 2048) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(label (U,), perm (U, n), stabiliser (U,)) of (U, C(n,3)) uniform sign vectors, n <= 8.
+
+    ``act(perm[u], signs[u])`` is the S_n label (the relabelled configuration ``points[perm]``
+    has the label's signs) and ``stabiliser[u]`` is the order of the label's stabiliser in S_n:
+    the search keeps every relabelling that reaches the lowest vector, and those are a coset of
+    the stabiliser."""
+    s = np.asarray(signs, dtype=np.int8)
+    if n > MAX_CODE_N or n < 3:
+        raise InvalidInput(f"S_n labels are computed for 3 <= n <= {MAX_CODE_N}")
+    if s.ndim != 2 or s.shape[1] != comb(n, 3) or (s == 0).any():
+        raise InvalidInput(f"signs must be uniform (no zeros), of shape (U, {comb(n, 3)}) for n={n}")
+    label = np.empty(s.shape[0], dtype=np.int64)
+    perm = np.empty((s.shape[0], n), dtype=np.int64)
+    stab = np.empty(s.shape[0], dtype=np.int64)
+    for lo in range(0, s.shape[0], chunk):
+        lab, owner, cand = _search(s[lo : lo + chunk], n, survivors=True)
+        starts = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])
+        label[lo : lo + chunk] = lab
+        perm[lo : lo + chunk] = cand[starts]
+        stab[lo : lo + chunk] = np.diff(np.r_[starts, owner.size])
+    return label, perm, stab
+
+
+def _search(s: np.ndarray, n: int, survivors: bool = False):
     pos, sgn = _lookup(n)
     pos, sgn = pos.ravel(), sgn.ravel()  # flat lookups: np.take is far faster than 3-D indexing
     flat = np.ascontiguousarray(s).ravel()
@@ -94,7 +118,7 @@ def _search(s: np.ndarray, n: int) -> np.ndarray:
         lengths = np.diff(np.r_[starts, own.size])
         keep = code == np.repeat(best, lengths)
         owner, cand = own[keep], ext[keep]
-    return label
+    return (label, owner, cand) if survivors else label
 
 
 def sn_label_by_sublabels(signs: np.ndarray, n: int, sub_label) -> np.ndarray:
