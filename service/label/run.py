@@ -34,8 +34,9 @@ from ..core.mesh.distribution import project
 from ..core.geometry.orientation import orientation_signs
 from ..core.geometry.signs import to_string
 from ..io.meshes import MeshData
+from .parent import die_with_parent
 
-__all__ = ["COLUMNS", "Frames", "read_frames", "label", "label_unit", "frame_rows", "run_units", "units"]
+__all__ = ["COLUMNS", "Frames", "read_frames", "label", "label_unit", "frame_rows", "run_units", "units", "worker_pool"]
 
 COLUMNS = ["source", "frame", "kind", "m", "corner_signs", "labels", "counts", "on_wall", "binned", "method", "corners"]
 _TRAJECTORY_KEYS = ("vertices", "frames", "positions", "trajectory")
@@ -244,6 +245,12 @@ def label(
     return {"units": len(todo), "rows": len(order), "out": str(out_path)}
 
 
+def worker_pool(workers: int) -> ProcessPoolExecutor:
+    """A process pool whose workers die with this process, even on ``kill -9``
+    (:func:`~service.label.parent.die_with_parent`)."""
+    return ProcessPoolExecutor(max_workers=workers, initializer=die_with_parent, initargs=(os.getpid(),))
+
+
 def run_units(fn, calls: Sequence[tuple], workers: int | None, scheduler: str | None, done) -> None:
     """``fn(*calls[i])`` for every i, calling ``done(i, result)`` in this process as each finishes.
 
@@ -255,7 +262,7 @@ def run_units(fn, calls: Sequence[tuple], workers: int | None, scheduler: str | 
         for i, call in enumerate(calls):
             done(i, fn(*call))
     elif scheduler is None:
-        with ProcessPoolExecutor(max_workers=min(workers or os.cpu_count() or 1, max(1, len(calls)))) as pool:
+        with worker_pool(min(workers or os.cpu_count() or 1, max(1, len(calls)))) as pool:
             futures = {pool.submit(fn, *call): i for i, call in enumerate(calls)}
             for f in as_completed(futures):
                 done(futures[f], f.result())
