@@ -48,6 +48,7 @@ def main() -> None:
     ap.add_argument("--size", type=int, default=64)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default=None)
+    ap.add_argument("--grid", default=None, metavar="NX,NY", help="the cloth's grid (default the simulator's 37,17)")
     ap.add_argument("--reuse", action="store_true", help="learn on --out as it is (no simulation)")
     ap.add_argument("--database-url", default=None)
     args = ap.parse_args()
@@ -55,14 +56,17 @@ def main() -> None:
     out = Path(args.out or Path(tempfile.mkdtemp(prefix="clothstrata-dataset-")) / "poses.parquet")
     if not args.reuse:
         print(f"simulate: {args.episodes} episodes of {', '.join(SCENARIOS)}; {args.size} x {args.size}; "
-              f"{args.workers} workers; {os.cpu_count()} CPUs; load average {os.getloadavg()[0]:.1f}", flush=True)
+              f"grid {args.grid or '37,17'}; {args.workers} workers; {os.cpu_count()} CPUs; "
+              f"load average {os.getloadavg()[0]:.1f}", flush=True)
         cpu0, t0 = children_cpu(), time.perf_counter()
+        params = {"grid": [int(x) for x in args.grid.split(",")]} if args.grid else None
         info = simulate(list(SCENARIOS), args.episodes, str(out), seed=args.seed, size=args.size, workers=args.workers,
-                        database_url=url, progress=True)
+                        database_url=url, params=params, progress=True)
         wall, cpu = time.perf_counter() - t0, children_cpu() - cpu0
         print(f"  {info['rows']} poses in {wall:.1f} s wall ({wall / 60:.2f} min; goal <= 15 min: "
               f"{'met' if wall <= 900 else 'NOT met'}), {cpu:.1f} s CPU; {info['unsettled']} did not settle")
-        print(f"  per pose: {wall / info['rows']:.2f} s wall, {cpu / info['rows']:.2f} s CPU")
+        print(f"  per pose: {wall / info['rows']:.2f} s wall, {cpu / info['rows']:.2f} s CPU; 200 poses on 2 free "
+              f"cores would take about {200 * cpu / info['rows'] / 2 / 60:.1f} min")
     rows = list(load(out, ["vertices", "faces", "corners", "rest_vertices", "params", "settled", "scenario"]))
     sim_s = [json.loads(r["params"]).get("sim", {}).get("simulated_seconds", float("nan")) for r in rows]
     svc = _service(url)

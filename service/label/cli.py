@@ -77,6 +77,16 @@ def _positive(what: str, low: int = 1, high: int | None = None):
     return parse
 
 
+def _grid(text: str) -> list[int]:
+    try:
+        nx, ny = (int(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"grid is NX,NY (vertices along each side); got {text!r}") from None
+    if min(nx, ny) < 3 or nx * ny > 20_000:
+        raise argparse.ArgumentTypeError(f"grid needs at least 3 vertices a side and at most 20000 in all; got {nx},{ny}")
+    return [nx, ny]
+
+
 def add_simulate_parser(sub, db) -> None:
     """Add ``simulate`` to the subcommands (``db`` adds --database-url)."""
     sp = sub.add_parser("simulate", help="simulate cloth poses, render depth images and label them into a Parquet file")
@@ -92,6 +102,8 @@ def add_simulate_parser(sub, db) -> None:
                     help="state kind (repeatable; default sn and sigma): the first gives labels, counts and the "
                          "zone image, each other K the columns labels_K, counts_K")
     sp.add_argument("--side", type=float, default=None, metavar="METRES", help="the camera window's side (default 0.8)")
+    sp.add_argument("--grid", type=_grid, default=None, metavar="NX,NY",
+                    help="the cloth's vertex grid (default 37,17: 629 vertices; coarser simulates faster)")
     sp.add_argument("--workers", type=int, default=None, help="processes or Dask workers (default: CPU count)")
     sp.add_argument("--scheduler", default=None, metavar="ADDRESS|local",
                     help="run on a Dask distributed scheduler, or a local Dask cluster (default: a process pool)")
@@ -103,7 +115,8 @@ def cmd_simulate(args) -> int:
     from .simulate import simulate
 
     info = simulate(args.scenario, args.episodes, args.out, seed=args.seed, size=args.size, frames=args.frames,
-                    kinds=args.kind or ["sn", "sigma"], side=args.side, workers=args.workers, scheduler=args.scheduler,
+                    kinds=args.kind or ["sn", "sigma"], side=args.side,
+                    params={"grid": args.grid} if args.grid else None, workers=args.workers, scheduler=args.scheduler,
                     database_url=args.database_url, progress=not args.quiet)
     if not args.quiet:
         print(f"wrote {info['rows']} poses of {info['episodes']} episodes to {info['out']}"

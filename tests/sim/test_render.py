@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from service.core.errors import InvalidInput
+from render_checks import vertex_pixels_hold_their_depth
 from service.sim.render import CAMERA_HEIGHT, NO_ZONE, TABLE, render, window
 
 MESHES = Path(__file__).resolve().parents[3] / "shared" / "meshes"
@@ -81,28 +82,8 @@ def test_depth_is_the_top_surface(name, v, f, c):
 def test_a_vertex_pixel_holds_its_depth_or_something_above(name, v, f, c):
     """Where a vertex's pixel centre lies on one of its own triangles, the pixel holds that
     triangle's depth there, or less (something above it)."""
-    size = 64
-    r = render(v, f, c, size=size)
-    x0, y0 = r.origin
-    ci = np.floor((v[:, 0] - x0) / r.pixel).astype(int)
-    ri = np.floor((y0 + r.side - v[:, 1]) / r.pixel).astype(int)
-    qx, qy = x0 + (ci + 0.5) * r.pixel, y0 + r.side - (ri + 0.5) * r.pixel
-    checked = 0
-    for vi in range(v.shape[0]):
-        if not (0 <= ci[vi] < size and 0 <= ri[vi] < size) or v[vi, 2] < 0:
-            continue
-        for t in np.flatnonzero((f == vi).any(axis=1)):
-            a, b, cc = v[f[t]]
-            den = (b[1] - cc[1]) * (a[0] - cc[0]) + (cc[0] - b[0]) * (a[1] - cc[1])
-            if den == 0:
-                continue
-            l0 = ((b[1] - cc[1]) * (qx[vi] - cc[0]) + (cc[0] - b[0]) * (qy[vi] - cc[1])) / den
-            l1 = ((cc[1] - a[1]) * (qx[vi] - cc[0]) + (a[0] - cc[0]) * (qy[vi] - cc[1])) / den
-            if min(l0, l1, 1 - l0 - l1) < 0:
-                continue
-            z = l0 * a[2] + l1 * b[2] + (1 - l0 - l1) * cc[2]
-            assert r.depth[ri[vi], ci[vi]] <= CAMERA_HEIGHT - z + 1e-6, (name, vi)
-            checked += 1
+    r = render(v, f, c, size=64)
+    checked = vertex_pixels_hold_their_depth(v, f, r.depth, r.origin, r.pixel)
     assert checked > v.shape[0] // 4  # most vertices have a pixel centre on their own triangles
 
 
