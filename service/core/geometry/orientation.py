@@ -155,8 +155,40 @@ def orientation_signs(points) -> np.ndarray:
     if not np.isfinite(total) and not np.isfinite(p).all():
         raise InvalidInput("coordinates must be finite numbers (no NaN or infinity)")
     n = p.shape[-2]
+    if p.ndim == 2 and n <= _ONE_MAX:  # one small configuration: the same filter in Python floats
+        one = _one_signs(p.reshape(-1).tolist(), n)
+        if one is not None:
+            return np.array(one, dtype=np.int8)
     out = _float_signs(p.reshape(-1, n, 2))
     return out.reshape(p.shape[:-2] + (out.shape[1],))
+
+
+#: configurations of up to this many points are filtered one triple at a time in Python floats
+#: (35 triples at n = 7 in about 15 us, against about 150 us of numpy calls for one row)
+_ONE_MAX = 10
+
+
+@lru_cache(maxsize=None)
+def _triple_list(n: int) -> tuple[tuple[int, int, int], ...]:
+    return tuple((2 * i, 2 * j, 2 * k) for i, j, k in triples(n))
+
+
+def _one_signs(row: list[float], n: int) -> list[int] | None:
+    """The signs of one configuration (x0, y0, x1, ...) when the float filter of
+    :func:`_float_signs` proves every one of them, else None (the caller takes the full path).
+    An overflow gives inf or NaN, which no comparison below accepts."""
+    out = []
+    bound, tiny = CCW_ERRBOUND_A, _TINY
+    for i, j, k in _triple_list(n):
+        xk, yk = row[k], row[k + 1]
+        left = (row[i] - xk) * (row[j + 1] - yk)
+        right = (row[i + 1] - yk) * (row[j] - xk)
+        det = left - right
+        total = abs(left) + abs(right)
+        if not (abs(det) > bound * total and total > tiny):
+            return None
+        out.append(1 if det > 0 else -1)
+    return out
 
 
 def _float_signs(flat: np.ndarray) -> np.ndarray:

@@ -14,7 +14,9 @@ search only needs the strata it meets:
 - a target that is a union of orbit-kind states (``sn``, ``cyclic``): d(v, T) is the quotient
   distance of v's state (:mod:`service.core.graph.orbitpaths`), one BFS over the quotient graph
   (242 states for ``sn`` at n = 7) (:class:`QuotientDistances`);
-- any other state lies inside one S_n-state, whose quotient distance is a lower bound.
+- any other target (a state of another kind): the caller's breadth-first search. (Every state
+  lies inside one S_n-state, whose quotient distance is a lower bound, but a weak one: the plan
+  search then ran out of its budget at n = 7.)
 
 With only some points movable the same numbers (over every wall) are lower bounds of the
 distances over the allowed walls. A lower bound that is *consistent* (adjacent strata differ by
@@ -158,5 +160,4 @@ def target_distances(atlas, targets: np.ndarray, all_movable: bool):
         states = np.unique(atlas.state_of(kind)[targets])
         if int(_sizes(atlas, kind)[states].sum()) == targets.size:
             return QuotientDistances(atlas, kind, states, exact=all_movable)
-    states = np.unique(atlas.state_of("sn")[targets])
-    return QuotientDistances(atlas, "sn", states, exact=False)
+    return None  # a state of another kind: its S_n-state's distance is too weak a bound

@@ -27,6 +27,7 @@ from __future__ import annotations
 from fractions import Fraction
 from functools import lru_cache
 from itertools import combinations
+import math
 from math import floor, log2
 
 import numpy as np
@@ -193,20 +194,29 @@ def _far_box(X):
 
 @lru_cache(maxsize=64)
 def _far_box_of(raw: bytes, n: int):
+    """The box of :func:`_far_box`: every vertex is N / D in Python integers (the points scaled
+    by their common power-of-two denominator), rounded to floats correctly by ``N / D`` and
+    then outwards; the margin is the extent plus one, rounded up."""
     X = np.frombuffer(raw, dtype=np.float64).reshape(n, 2)
-    pts = [tuple(Fraction(float(t)) for t in row) for row in X]
-    lines = [
-        (a[1] - b[1], b[0] - a[0], a[0] * b[1] - b[0] * a[1]) for a, b in combinations(pts, 2) if a != b
-    ]
-    xs = [q[0] for q in pts]
-    ys = [q[1] for q in pts]
+    ratios = [float(t).as_integer_ratio() for t in X.reshape(-1).tolist()]
+    L = max(d for _, d in ratios)  # powers of two: every coordinate is an integer over L
+    ints = [m * (L // d) for m, d in ratios]
+    pts = list(zip(ints[0::2], ints[1::2]))
+    lines = [(a[1] - b[1], b[0] - a[0], a[0] * b[1] - b[0] * a[1]) for a, b in combinations(pts, 2) if a != b]
+    xs = [float(x) for x in X[:, 0].tolist()]
+    ys = [float(y) for y in X[:, 1].tolist()]
     for (a1, b1, c1), (a2, b2, c2) in combinations(lines, 2):
         det = a1 * b2 - a2 * b1
-        if det != 0:
-            xs.append((b1 * c2 - b2 * c1) / det)
-            ys.append((c1 * a2 - c2 * a1) / det)
-    r = max(max(xs) - min(xs), max(ys) - min(ys)) + 1
-    return (min(xs) - r, min(ys) - r, max(xs) + r, max(ys) + r)
+        if det != 0:  # the vertex (b1 c2 - b2 c1, c1 a2 - c2 a1) / (det L), correctly rounded
+            xs.append((b1 * c2 - b2 * c1) / (det * L))
+            ys.append((c1 * a2 - c2 * a1) / (det * L))
+    down, up = -math.inf, math.inf
+    x0, x1 = math.nextafter(min(xs), down), math.nextafter(max(xs), up)
+    y0, y1 = math.nextafter(min(ys), down), math.nextafter(max(ys), up)
+    r = math.nextafter(math.nextafter(max(x1 - x0, y1 - y0), up) + 1.0, up)
+    box = (math.nextafter(x0 - r, down), math.nextafter(y0 - r, down),
+           math.nextafter(x1 + r, up), math.nextafter(y1 + r, up))
+    return tuple(Fraction(v) for v in box)
 
 
 def _area(poly) -> float:

@@ -179,8 +179,12 @@ class Planner:
 
     def edges_for(self, movable: tuple[int, ...]):
         """(CSR of the allowed adjacency, allowed-edge list) for these movable points."""
-        return self._lru(("edges", movable), lambda: (
-            _csr(self.atlas, movable), self.atlas.movable_edges(movable).tolist()))
+        return self._lru(("edges", movable), lambda: (_csr(self.atlas, movable), self.edge_flags(movable)))
+
+    def edge_flags(self, movable: tuple[int, ...]):
+        """Per edge, whether these movable points may cross it (the atlas's cached mask: a list,
+        or at n = 7 the array itself)."""
+        return self.atlas._movable(movable)[1]
 
     def distances(self, targets: np.ndarray, movable: tuple[int, ...]) -> np.ndarray:
         """:func:`crossing_distances` as a list, cached for recent (targets, movable)."""

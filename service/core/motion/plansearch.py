@@ -49,7 +49,7 @@ class _Search:
     def __init__(self, planner, X0, signs, src, targets, dist, mov, clearance, box, scale, max_steps, budget):
         self.p = planner
         self.adj = planner.atlas._adj
-        self.edge_ok = planner.edges_for(mov)[1]
+        self.edge_ok = planner.edge_flags(mov)
         self.dist = dist
         self.targets = set(targets.tolist())
         self.mov = mov

@@ -63,6 +63,9 @@ def test_state_targets_exact_or_consistent_bounds(pair, kind):
         members = atlas.members(kind, int(label))
         bfs = crossing_distances(plain, members)
         oracle = target_distances(atlas, members, True)
+        if oracle is None:  # another kind's state: the search's BFS
+            assert kind not in ("sn", "cyclic") and members.size > 1
+            continue
         got = np.asarray([oracle[v] for v in range(atlas.n_strata)])
         assert isinstance(oracle, QuotientDistances if members.size > 1 else TableDistances)
         if members.size == 1:
