@@ -4,6 +4,11 @@
     clothstrata tables [--database-url URL]
     clothstrata export strata|adjacencies --n N [--database-url URL]
     clothstrata serve [--host 127.0.0.1] [--port 8000] [--workers N] [--database-url URL]
+    clothstrata label INPUT... --out FILE.parquet [--kind K]... [--m 5|6|7]... [--corners ...] [--workers N]
+    clothstrata simulate --scenario NAME[,...] --episodes N --out FILE.parquet [--seed S] [--size PX]
+    clothstrata learn --data DATA.parquet --out MODEL [--test-fraction F] [--seed S]
+
+`clothstrata COMMAND --help` gives every option of a command.
 
 The database defaults to ``$CLOTHSTRATA_DATABASE_URL``, else ``data/clothstrata.sqlite`` under
 the current directory. Errors are one line on stderr, ``clothstrata: error: ...``; the exit

@@ -18,6 +18,7 @@ import inspect
 import logging
 import os
 import socket
+import sys
 
 import uvicorn
 
@@ -99,6 +100,30 @@ def _supervisor():
     return Supervisor
 
 
+def bytecode_warning() -> str | None:
+    """What to say when this start compiles every module anew: no ``.pyc`` beside the code and
+    ``PYTHONDONTWRITEBYTECODE`` set, so none will be written (each start then costs seconds more)."""
+    if not sys.dont_write_bytecode:
+        return None
+    import importlib.util
+
+    source = os.path.join(os.path.dirname(os.path.abspath(__file__)), "app.py")
+    if os.path.exists(importlib.util.cache_from_source(source)):
+        return None
+    return ("no compiled .pyc files and PYTHONDONTWRITEBYTECODE is set: every start compiles the code again "
+            "(about 10 s a worker); run `python -m compileall -q` over the installation once, or unset it")
+
+
+def _announce(host: str, port: int) -> None:
+    """The address in the log (uvicorn's own line is not printed for a socket passed to it)."""
+    log = logging.getLogger("uvicorn.error")
+    shown = f"[{host}]" if ":" in host else host
+    log.info("listening on http://%s:%d", shown, port)
+    warning = bytecode_warning()
+    if warning:
+        log.warning(warning)
+
+
 def run(settings: Settings | None = None, sock: socket.socket | None = None, app=None, **overrides) -> None:
     """Serve until interrupted (``overrides`` as for :func:`settings_for` when no settings are given).
 
@@ -127,6 +152,7 @@ def run(settings: Settings | None = None, sock: socket.socket | None = None, app
 
         config = uvicorn.Config(app if app is not None else create_app(settings), **common)
         config.header_timeout = settings.header_timeout
+        _announce(settings.host, common["port"])
         server = uvicorn.Server(config)
         server.run(sockets=[sock])
         return
@@ -137,6 +163,7 @@ def run(settings: Settings | None = None, sock: socket.socket | None = None, app
     config.header_timeout = settings.header_timeout
     Supervisor = _supervisor()
 
+    _announce(settings.host, common["port"])
     logging.getLogger("uvicorn.error").info("serving with %d worker processes", settings.workers)
     if "target" in inspect.signature(Supervisor).parameters:  # uvicorn < 0.30
         Supervisor(config, target=uvicorn.Server(config).run, sockets=[sock]).run()

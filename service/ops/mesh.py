@@ -21,7 +21,7 @@ from ..core.mesh.distribution import (
 from ..core.geometry.frames import plane_warnings, rows_to_points
 from ..core.mesh.subsets import enumerate_subsets, n_subsets, sample_subsets, subset_codes, wilson_interval
 from ..core.mesh.topology import auto_corners
-from ..core.geometry.orientation import coincident_pairs
+from ..core.geometry.orientation import coincident_pairs, orientation_signs
 from ..core.strata.relabel import sn_label_by_sublabels, sn_label_search
 from ..core.geometry.signs import decode_many
 from ..io.meshes import MeshData, read_mesh
@@ -119,6 +119,8 @@ class MeshOps(ServiceBase):
             )
         atol = absolute_tolerance(points, tolerance)
         vs = vertex_signs(points, c, atol)
+        if not vs.corner_near:
+            warnings += _bowtie(points[c], c)
         if vs.corner_near:
             warnings.append(
                 "three of the 4 corners lie on a line (or within the tolerance of one), so every vertex is on a wall"
@@ -283,12 +285,19 @@ class MeshOps(ServiceBase):
         method: str = "auto",
         samples: int | None = None,
         seed: int = 0,
+        corners=None,
     ) -> dict:
-        """Euclidean distances between the normalised histograms of several meshes (Fig 13)."""
+        """Euclidean distances between the normalised histograms of several meshes (Fig 13).
+
+        Each mesh is a mapping (``vertices``, ``corners``, optional ``faces``) or whatever
+        :meth:`mesh_distribution` takes: a path, bytes, a ``trimesh.Trimesh``, a :class:`MeshData`;
+        those take ``corners`` (default: the corners the file names, else give ``"auto"``).
+        """
         if not meshes:
             raise InvalidInput("give at least one mesh")
         if len(meshes) > self.limits.max_meshes:
             raise PayloadTooLarge(f"at most {self.limits.max_meshes} meshes per request; got {len(meshes)}")
+        meshes = [mesh if isinstance(mesh, Mapping) else {"vertices": mesh, "corners": corners} for mesh in meshes]
         datas = [self._mesh_data(mesh["vertices"], mesh.get("faces")) for mesh in meshes]
         total = sum(len(md.vertices) for md in datas)
         if total > self.limits.max_vertices:
@@ -350,3 +359,21 @@ def _sn_labels(m: int, sub_label=None):
         return known[inverse.reshape(-1)]
 
     return classify
+
+
+def _bowtie(corners: np.ndarray, index: np.ndarray) -> list[str]:
+    """A warning when the 4 corners are in convex position but not listed around it (p1 p3 p2 p4):
+    the quadrilateral p1 p2 p3 p4 crosses itself, rarely what a caller meant."""
+    s = orientation_signs(corners)
+    if 0 in s or int((s < 0).sum()) != 2:  # on a line, or one corner inside the others' triangle
+        return []
+    centre = corners.mean(axis=0)
+    angle = np.arctan2(corners[:, 1] - centre[1], corners[:, 0] - centre[0])
+    order = np.argsort(angle)
+    order = np.roll(order, -int(np.flatnonzero(order == 0)[0]))  # counter-clockwise from p1
+    ordered = [int(index[i]) for i in order]
+    return [
+        f"the corners {index.tolist()} are not in order around the cloth: the quadrilateral p1 p2 p3 p4 crosses "
+        f"itself (a bowtie; their signs are {''.join('+' if x > 0 else '-' for x in s)}); in order, counter-clockwise "
+        f"from p1, they are {ordered}"
+    ]

@@ -96,3 +96,95 @@ def test_a_complete_answer_is_not_logged_as_a_disconnect(client, caplog):
         assert client.post("/v1/transitions/shortest", json={"source": {"signs": "++++"}, "target": {"signs": "----"}}).status_code == 200
     stopped = [r.getMessage() for r in caplog.records if "work stopped" in r.getMessage()]
     assert stopped == []
+
+
+def _softgym(n_x: int, n_z: int) -> np.ndarray:
+    """pyflex.get_positions() of a flat cloth: x, y, z, inverse mass per particle, y up (flat, 4N numbers)."""
+    xs, zs = np.meshgrid(np.linspace(-0.3, 0.3, n_x), np.linspace(-0.2, 0.2, n_z))
+    return np.column_stack([xs.ravel(), np.full(xs.size, 0.005), zs.ravel(), np.ones(xs.size)]).ravel()
+
+
+def test_softgym_particles_sent_with_dim_3_are_told_to_send_dim_4(client):
+    flat = _softgym(33, 19)  # 627 particles: 2508 numbers, a multiple of 3 (836 "vertices")
+    assert flat.size == 2508
+    body = {"vertices": flat.tolist(), "dim": 3, "corners": [0, 32, 626, 594], "up": "y"}
+    r = client.post("/v1/mesh/distribution", json=body)
+    assert r.status_code == 200 and r.json()["n_vertices"] == 836
+    assert r.json()["warnings"][0] == (
+        "these 2508 numbers look like 627 SoftGym/PyFleX particles (x, y, z, inverse mass: every 4th number is 1), "
+        'read here as 836 vertices of 3 numbers; send `"dim": 4, "row_format": "xyzw"` (and `"up": "y"` for SoftGym)'
+    )
+    right = client.post("/v1/mesh/distribution", json={**body, "dim": 4, "row_format": "xyzw", "corners": [594, 626, 32, 0]})
+    assert right.status_code == 200 and right.json()["n_vertices"] == 627 and right.json()["warnings"] == []
+    assert right.json()["binned"] == 627 - 4 - right.json()["on_wall_count"]
+
+
+def test_real_vertices_with_dim_3_get_no_particle_warning(client):
+    xs, ys = np.meshgrid(np.linspace(0, 0.6, 8), np.linspace(0, 0.4, 6))  # 48 vertices, 144 numbers
+    flat = np.column_stack([xs.ravel(), ys.ravel(), np.zeros(xs.size)]).ravel().tolist()
+    r = client.post("/v1/mesh/distribution", json={"vertices": flat, "dim": 3, "corners": [0, 7, 47, 40]})
+    assert r.status_code == 200 and r.json()["warnings"] == []
+
+
+def test_corners_in_bowtie_order_get_a_warning(svc):
+    v = np.array([[0, 0], [4, 0], [4, 3], [0, 3], [1, 1], [3, 2]], dtype=float)
+    assert svc.mesh_distribution(v, [0, 1, 2, 3])["warnings"] == []
+    assert svc.mesh_distribution(v, [0, 2, 1, 3])["warnings"] == [
+        "the corners [0, 2, 1, 3] are not in order around the cloth: the quadrilateral p1 p2 p3 p4 crosses itself "
+        "(a bowtie; their signs are -++-); in order, counter-clockwise from p1, they are [0, 1, 2, 3]"
+    ]
+
+
+def test_mesh_distance_and_its_picture_take_paths(svc, tmp_path):
+    (tmp_path / "flat.obj").write_bytes(_grid_obj())
+    v = np.array([line.split()[1:] for line in _grid_obj().decode().splitlines() if line.startswith("v ")], dtype=float)
+    right = v[:, 0] > 0.3
+    v[right, 2] = (v[right, 0] - 0.3) * 0.95  # the right half turned up by 108 degrees, over the left
+    v[right, 0] = 0.3 - (v[right, 0] - 0.3) * 0.31
+    np.savez(tmp_path / "folded.npz", vertices=v, corners=np.array([0, 6, 34, 28]))
+    d = svc.mesh_distance([{"vertices": tmp_path / "flat.obj", "corners": "auto"}, str(tmp_path / "folded.npz")], kind="sigma")
+    assert len(d["distances"]) == 2 and d["distances"][0][0] == 0 and d["distances"][0][1] > 0
+    assert svc.mesh_distance([tmp_path / "flat.obj"], kind="sigma", corners="auto")["binned"] == [d["binned"][0]]
+    svg = svc.distances_picture([tmp_path / "flat.obj", tmp_path / "flat.obj"], corners="auto")
+    assert svg.startswith(b"<?xml") and b"cell-0-1" in svg
+
+
+def test_the_server_log_says_where_it_listens(api_store_n5):
+    import os
+    import socket
+    import subprocess
+    import sys
+    import time
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    env = {k: v for k, v in os.environ.items() if not k.startswith("CLOTHSTRATA_")}
+    proc = subprocess.Popen(
+        [sys.executable, "-c", "import sys; from service.api.server import run, settings_for; "
+         "run(settings_for('127.0.0.1', int(sys.argv[1]), sys.argv[2], workers=1))", str(port), str(api_store_n5)],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+    )
+    try:
+        deadline, lines = time.monotonic() + 60, []
+        while time.monotonic() < deadline and not any("store loaded" in x for x in lines):
+            lines.append(proc.stdout.readline())
+        assert any(f'"msg":"listening on http://127.0.0.1:{port}"' in x for x in lines), lines
+    finally:
+        proc.terminate()
+        proc.wait(timeout=10)
+
+
+def test_a_start_without_pyc_files_says_so(monkeypatch, tmp_path):
+    import importlib.util
+
+    from service.api import server
+
+    monkeypatch.setattr(server.sys, "dont_write_bytecode", True)
+    monkeypatch.setattr(importlib.util, "cache_from_source", lambda path: str(tmp_path / "missing.pyc"))
+    assert server.bytecode_warning().startswith("no compiled .pyc files and PYTHONDONTWRITEBYTECODE is set")
+    (tmp_path / "missing.pyc").write_bytes(b"")
+    assert server.bytecode_warning() is None
+    monkeypatch.setattr(server.sys, "dont_write_bytecode", False)
+    (tmp_path / "missing.pyc").unlink()
+    assert server.bytecode_warning() is None

@@ -69,3 +69,16 @@ def test_the_files_the_pages_name_exist():
             if "<" in path or "*" in path:
                 continue
             assert (ROOT / path).exists(), (page.name, path)
+
+
+def test_every_command_is_in_the_synopses():
+    """The CLI's module docstring and the command-line page name every subcommand."""
+    import service.cli
+
+    parser = service.cli.build_parser()
+    commands = next(a for a in parser._actions if a.dest == "command").choices
+    page = (ROOT / "docs" / "cli.md").read_text()
+    synopsis = page[page.index("```text") : page.index("```", page.index("```text") + 3)]
+    for name in commands:
+        assert f"clothstrata {name} " in service.cli.__doc__, name
+        assert f"clothstrata {name} " in synopsis, name

@@ -32,7 +32,7 @@ from ..schemas.mesh import MeshParams
 from ..vertices import split_vertices
 from . import reply
 
-__all__ = ["router", "run_work", "parse_json", "parse_mesh_json", "vertex_array", "binary_vertices", "query_params"]
+__all__ = ["router", "run_work", "particle_layout_hint", "parse_json", "parse_mesh_json", "vertex_array", "binary_vertices", "query_params"]
 
 router = APIRouter(prefix="/v1/mesh", tags=["mesh"])
 
@@ -249,13 +249,35 @@ def _distribution(svc, body: bytes, media_type: str, headers, request: Request):
         if "corners" not in params:
             raise _invalid(("corners",), "field required: corners=c1,c2,c3,c4 (0-based)", "missing", where="query")
         corners = parse_corners(params.pop("corners"))
+        hints = []
     else:
         req, vertices = parse_mesh_json(body)
         corners = req.corners
         params = req.model_dump(include=set(MeshParams.model_fields))
         params["faces"] = None if req.faces is None else np.asarray(req.faces, dtype=np.int64).reshape(-1, 3)
+        hints = particle_layout_hint(vertices) if req.dim == 3 else []
     data = svc.mesh_distribution(vertices, corners, **params)
+    data["warnings"] = hints + data["warnings"]
     return reply(MeshDistribution, data)
+
+
+def particle_layout_hint(vertices: np.ndarray) -> list[str]:
+    """A warning when ``dim: 3`` vertices look like PyFleX particles (SoftGym's
+    ``pyflex.get_positions()``: x, y, z, inverse mass): read in fours, every 4th number takes
+    at most two values >= 0 (the inverse masses; 0 for pinned particles). Read in threes they
+    are other "vertices" and another answer, so the request is answered with the warning."""
+    flat = vertices.ravel()
+    if flat.size % 4 or flat.size < 16:
+        return []
+    w = flat[3::4]
+    rows = flat.reshape(-1, 4)[:, :3]
+    if np.unique(w).size > 2 or (w < 0).any() or np.ptp(rows, axis=0).min() == np.ptp(rows, axis=0).max() == 0:
+        return []
+    return [
+        f"these {flat.size} numbers look like {flat.size // 4} SoftGym/PyFleX particles (x, y, z, inverse mass: "
+        f"every 4th number is {', '.join(f'{x:g}' for x in np.unique(w))}), read here as {flat.size // 3} vertices "
+        "of 3 numbers; send `\"dim\": 4, \"row_format\": \"xyzw\"` (and `\"up\": \"y\"` for SoftGym)"
+    ]
 
 
 @router.post(
