@@ -10,9 +10,10 @@
    mesh, a named goal), with the batch kernel against the same search scoring each candidate
    pose one at a time through the one-pose path (``vertex_signs`` + ``bin_zones``); both must
    find plans at the same distance.
-3. With the ``[sim]`` extra: one ``mujoco`` corner fold of the same cloth, and the distances
-   between the distributions of the ideal fold, the simulated one, and the poses in
-   ../shared/meshes when they are there.
+3. When ../shared/meshes is there: the ideal primitives against its simulated poses (corner
+   folds at 20 % and 40 % of the diagonal, the half fold), as distances between count vectors.
+4. With the ``[sim]`` extra: one ``mujoco`` corner fold of the same cloth, against the ideal one
+   and ../shared/meshes.
 
 Times are medians of wall-clock seconds, with the process's CPU seconds beside them (on a
 shared machine the wall clock also counts other people's work).
@@ -148,7 +149,32 @@ def main() -> None:
         print(f"      baseline, one pose at a time:  {bw:6.2f} s wall {bc_:6.2f} s cpu; batch / baseline {w / bw:.2f}x wall, "
               f"{c / bc_:.2f}x cpu; same distance: {same}")
 
-    # 3. mujoco
+    # 3. the ideal model against the simulated poses beside the repository
+    if (SHARED / "corner_fold_2.npz").exists():
+        print("\n3. ideal primitives against ../shared/meshes (MuJoCo poses): distances between count vectors")
+        flat_path = str(SHARED / "flat.npz")
+        cases = [("corner_fold_1", {"type": "corner-fold", "corner": 1, "to": (p1 + 0.2 * (p3 - p1)).tolist()}),
+                 ("corner_fold_2", {"type": "corner-fold", "corner": 1, "to": (p1 + 0.4 * (p3 - p1)).tolist()}),
+                 ("half_fold", {"type": "corner-fold", "corner": 1, "to": V[C[1], :2].tolist()})]
+        for k in ("sn", "sigma"):
+            for name, pr in cases:
+                real = np.array(svc.mesh_distribution(str(SHARED / f"{name}.npz"), None, kind=k)["counts"])
+                ideal = svc.apply_primitive(flat_path, None, pr, kind=k)
+                flat_d = float(np.linalg.norm(np.array(ideal["before"]) - real))
+                line = f"   {k:5s} {name:14s} flat - real {flat_d:6.1f}"
+                if ideal["nearby"] is None:
+                    d = float(np.linalg.norm(np.array(ideal["distribution"]["counts"]) - real))
+                    line += f"   ideal - real {d:6.1f}   ({d / flat_d:.0%} of flat - real)"
+                else:  # degenerate: the outcomes just off the point
+                    outs = ideal["nearby"]["outcomes"]
+                    ds = [float(np.linalg.norm(np.array(o["counts"]) - real)) for o in outs]
+                    best = int(np.argmin(ds))
+                    line += (f"   degenerate ({', '.join(ideal['degenerate'])}); nearest outcome under noise "
+                             f"{outs[best]['corner_signs']} (p = {outs[best]['p']:.2f}) - real {ds[best]:6.1f}, "
+                             f"the noise's mean - real {np.linalg.norm(np.array(ideal['nearby']['counts']) - real):6.1f}")
+                print(line)
+
+    # 4. mujoco
     if args.no_mujoco:
         return
     import service.sim as sim
@@ -158,7 +184,7 @@ def main() -> None:
         return
     w, c, simmed = timed(lambda: svc.apply_primitive(V, C, prim, model="mujoco", kind=kind, faces=F), 1)
     sim_counts = np.array(simmed["distribution"]["counts"])
-    print(f"\n3. one mujoco corner fold of {V.shape[0]} vertices (target <= 30 s): {w:.1f} s wall {c:.1f} s cpu, "
+    print(f"\n4. one mujoco corner fold of {V.shape[0]} vertices (target <= 30 s): {w:.1f} s wall {c:.1f} s cpu, "
           f"settled {simmed['details']['settled']}, MuJoCo {simmed['details']['simulator'].get('mujoco')}")
     print(f"   distance between count vectors ({kind}): ideal - mujoco {np.linalg.norm(ideal_counts - sim_counts):.1f}, "
           f"flat - ideal {answer['distance']:.1f}, flat - mujoco {simmed['distance']:.1f}")

@@ -14,7 +14,7 @@ from typing import Mapping
 
 import numpy as np
 
-from ..core.errors import InvalidInput
+from ..core.errors import InvalidInput, PayloadTooLarge
 from ..core.geometry.signs import encode, from_string, n_triples
 from ..core.mesh.batch import batch_counts
 from ..core.mesh.distribution import DEFAULT_TOLERANCE, M as MESH_M, zone_table
@@ -225,11 +225,19 @@ class MeshPlanOps(PrimitiveOps):
 
     def mesh_plan_picture(self, vertices, corners, *, fmt: str = "svg", title: str | None = None, **plan_args) -> bytes:
         """The plan of :meth:`plan_mesh` drawn as a strip of poses with their histograms (Fig 14)."""
-        if title is not None and (not isinstance(title, str) or len(title) > 200):
-            raise InvalidInput("title is a text of at most 200 characters")
-        plan = self.plan_mesh(vertices, corners, **plan_args)
-        normal, up, row_format = plan_args.get("normal"), plan_args.get("up"), plan_args.get("row_format")
+        from .pictures import MAX_PICTURE_VERTICES, MAX_TITLE, _text
+
+        if title is not None:
+            title = _text(title, "title", MAX_TITLE)
         md = self._mesh_data(vertices, plan_args.get("faces"))
+        panels_most = 1 + (self.default_plan_steps if plan_args.get("max_steps") is None else int(plan_args["max_steps"]))
+        if len(md.vertices) * panels_most > 2 * MAX_PICTURE_VERTICES:
+            raise PayloadTooLarge(
+                f"a plan's picture draws at most {2 * MAX_PICTURE_VERTICES:,} vertex markers (vertices x panels); "
+                f"{len(md.vertices):,} vertices in up to {panels_most} panels are more: lower max_steps or send a coarser mesh"
+            )
+        plan = self.plan_mesh(md, corners, **plan_args)
+        normal, up, row_format = plan_args.get("normal"), plan_args.get("up"), plan_args.get("row_format")
         frames = [(np.asarray(md.vertices, dtype=np.float64), plan["start"], "start", plan["start_distance"])]
         for i, step in enumerate(plan["steps"]):
             frames.append((np.asarray(step["vertices"]), step["distribution"], _caption(i + 1, step["primitive"]), step["distance"]))

@@ -100,3 +100,12 @@ def test_plan_picture(client):
     assert png.status_code == 200 and png.content[:8] == b"\x89PNG\r\n\x1a\n"
     long = client.post("/v1/pictures/mesh-plan", json={**BODY, "target": {"goal": "corner-fold"}, "title": "x" * 201})
     assert long.status_code == 422
+
+
+def test_plan_picture_is_bounded(client):
+    v, f, c = grid_cloth(nx=100, ny=50)
+    r = client.post("/v1/pictures/mesh-plan", json={"vertices": v.tolist(), "corners": c, "target": {"goal": "corner-fold"},
+                                                   "max_steps": 6})
+    assert r.status_code == 413 and "a plan's picture draws at most 20,000 vertex markers" in r.json()["detail"]
+    r = client.post("/v1/pictures/mesh-plan", json={**BODY, "target": {"goal": "corner-fold"}, "title": "two\nlines"})
+    assert r.status_code == 422 and "one printable line" in r.json()["detail"]
