@@ -180,7 +180,7 @@ def main() -> None:
     import service.sim as sim
 
     if not sim.available():
-        print("\n3. mujoco: the [sim] extra is not installed (pip install 'clothstrata[sim]')")
+        print("\n4. mujoco: the [sim] extra is not installed (pip install 'clothstrata[sim]')")
         return
     w, c, simmed = timed(lambda: svc.apply_primitive(V, C, prim, model="mujoco", kind=kind, faces=F), 1)
     sim_counts = np.array(simmed["distribution"]["counts"])
