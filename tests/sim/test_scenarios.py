@@ -40,10 +40,12 @@ def test_folds_do_what_they_say():
 
 
 def test_same_seed_same_poses_other_seed_other_poses():
-    a = run_episode("crumple", 11, SMALL)[-1]
-    b = run_episode("crumple", 11, SMALL)[-1]
-    c = run_episode("crumple", 12, SMALL)[-1]
-    assert np.array_equal(a.vertices, b.vertices) and a.params["twist"] == b.params["twist"]
+    a = run_episode("drop", 11, SMALL)[-1]
+    b = run_episode("drop", 11, SMALL)[-1]
+    c = run_episode("drop", 12, SMALL)[-1]
+    assert np.array_equal(a.vertices, b.vertices)
+    drawn = [{k: v for k, v in x.params.items() if k != "sim"} for x in (a, b, c)]
+    assert drawn[0] == drawn[1] != drawn[2] and drawn[0]["height"] != drawn[2]["height"]
     assert not np.allclose(a.vertices, c.vertices, atol=0.01)
 
 
