@@ -5,7 +5,7 @@
    determinants, table lookup) that gives the same zones on this mesh. Goal <= 3x.
 2. Over HTTP (uvicorn on loopback), the same mesh: JSON body, binary ``application/octet-stream``
    body, against the in-process call. Goal <= 200 ms for JSON.
-3. The shared 629-vertex mesh: m = 5 (625 vertices) vs m = 6 (195,000 pairs, exact) vs m = 7
+3. The example 629-vertex mesh (examples/meshes): m = 5 (625 vertices) vs m = 6 (195,000 pairs, exact) vs m = 7
    (10^5 sampled triples; cold, then with the S_7 label cache warm). Goals <= 1 s each.
 4. ``clothstrata label`` on 629-vertex frames at m = 5: frames per second with 1 and 2 workers
    (process pool), the speed-up (goal >= 1.7x on 2 free cores).
@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-MESHES = ROOT.parent / "shared" / "meshes"
+MESHES = ROOT / "examples" / "meshes"
 sys.path.insert(0, str(ROOT))
 
 from service.core.geometry.signs import triples  # noqa: E402
@@ -154,7 +154,7 @@ def section_m(svc: Service) -> None:
     d7 = svc.mesh_distribution(v, c, m=7, samples=100_000, seed=0)
     t7_cold = time.perf_counter() - t0
     t7 = best(lambda: svc.mesh_distribution(v, c, m=7, samples=100_000, seed=0))
-    print(f"3. the shared 629-vertex mesh (corner_fold_1), kind sn")
+    print(f"3. the example 629-vertex mesh (corner_fold_1), kind sn")
     print(f"   m = 5: {625:>9,} vertices            {t5 * 1e3:8.1f} ms")
     print(f"   m = 6: {d6['subsets']:>9,} pairs, exact       {t6 * 1e3:8.1f} ms  {t6 / t5:6.1f}x m = 5 (goal <= 1 s)")
     print(f"   m = 7: {d7['evaluated']:>9,} triples sampled   {t7_cold * 1e3:8.1f} ms cold ({len(d7['labels'])} S_7 states met), "

@@ -7,7 +7,7 @@ against two baselines computing the same depth image:
 - ``dense``: every pixel against every triangle at once (numpy, in blocks of pixels).
 
 Each baseline's image is checked equal to ours first. Goal: <= 5 ms a 64 x 64 pose of a
-629-vertex mesh. Poses: the shared meshes when they are beside the repository, else a flat and a
+629-vertex mesh. Poses: the example meshes of examples/meshes when they are there, else a flat and a
 folded grid of the same size. Wall and CPU time are both printed: on a shared machine the wall
 time includes waiting for a core.
 
@@ -25,7 +25,7 @@ from common import ROOT  # noqa: F401 - puts the repository on sys.path
 
 from service.sim.render import CAMERA_HEIGHT, render, window  # noqa: E402
 
-MESHES = ROOT.parent / "shared" / "meshes"
+MESHES = ROOT / "examples" / "meshes"
 
 
 def grid(nx: int = 37, ny: int = 17, lx: float = 0.6, ly: float = 0.4, z: float = 0.003):

@@ -10,8 +10,7 @@ import pytest
 
 from service.api.examples import _CORNERS, _GRID
 
-MESHES = Path(__file__).resolve().parents[3] / "shared" / "meshes"
-needs_meshes = pytest.mark.skipif(not MESHES.is_dir(), reason="the shared example meshes are not beside the repo")
+from example_meshes import MESHES  # noqa: E402  (examples/meshes of the repository)
 
 
 def _obj_vertices(path: Path) -> np.ndarray:
@@ -81,7 +80,6 @@ def test_tolerance_is_relative_to_the_cloth_size(client):
     assert r.status_code == 422
 
 
-@needs_meshes
 def test_flat_cloth_npz_and_obj_agree_under_the_default(client):
     data = np.load(MESHES / "flat.npz")
     corners = data["corners"].tolist()
@@ -96,12 +94,17 @@ def test_flat_cloth_npz_and_obj_agree_under_the_default(client):
     assert npz["counts"] == objd["counts"] == [0, 520, 0]
     assert npz["on_wall_count"] == objd["on_wall_count"] == 105
     assert npz["zones"] == objd["zones"] and npz["on_wall"] == objd["on_wall"]
-    # with exact signs only, float noise decides: the .npz border lands in two states, the .obj's on walls
-    assert answers["npz", 0]["counts"] == [51, 574, 0] and answers["npz", 0]["on_wall_count"] == 0
-    assert answers["obj", 0]["counts"] == [0, 520, 0] and answers["obj", 0]["on_wall_count"] == 105
+    # with exact signs only, float noise decides: the two files hold the same 6-decimal numbers, on walls
+    assert answers["npz", 0]["counts"] == answers["obj", 0]["counts"] == [0, 520, 0]
+    assert answers["npz", 0]["on_wall_count"] == answers["obj", 0]["on_wall_count"] == 105
+    # noise of 1e-9 m: the default tolerance still puts the border on walls, exact signs do not
+    noisy = data["vertices"] + np.random.default_rng(0).normal(0, 1e-9, data["vertices"].shape)
+    body = {"vertices": noisy.tolist(), "corners": corners}
+    assert client.post("/v1/mesh/distribution", json=body).json()["counts"] == [0, 520, 0]
+    exact = client.post("/v1/mesh/distribution", json=body | {"tolerance": 0}).json()
+    assert exact["on_wall_count"] == 0 and sum(exact["counts"]) == 625
 
 
-@needs_meshes
 def test_corners_that_look_one_based(client):
     data = np.load(MESHES / "flat.npz")
     v = data["vertices"].tolist()

@@ -8,8 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-MESHES = Path(__file__).resolve().parents[3] / "shared" / "meshes"
-pytestmark = pytest.mark.skipif(not MESHES.is_dir(), reason="the shared example meshes are not beside the repo")
+from example_meshes import MESHES  # noqa: E402  (examples/meshes of the repository)
 CORNERS = [0, 612, 628, 16]
 
 

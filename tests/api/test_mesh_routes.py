@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from service.api.examples import _CORNERS, _FOLDED, _GRID
 
-MESHES = Path(__file__).resolve().parents[3] / "shared" / "meshes"
+from example_meshes import MESHES  # noqa: E402  (examples/meshes of the repository)
 SN5 = ["++++++++++", "+++++++++-", "+++++++---"]
 
 
@@ -72,7 +71,6 @@ def test_distance(client):
     assert body["binned"][0] == 2 and body["on_wall"][0] == 6
 
 
-@pytest.mark.skipif(not MESHES.is_dir(), reason="the shared example meshes are not beside the repo")
 def test_example_meshes_over_http(client):
     meshes = []
     for pose in ("flat", "half_fold"):

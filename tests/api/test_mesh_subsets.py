@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,8 +10,7 @@ from service.core.geometry.orientation import orientation_signs
 from service.core.geometry.signs import encode_many
 from service.core.strata.symmetry import sn_label_codes
 
-MESHES = Path(__file__).resolve().parents[3] / "shared" / "meshes"
-needs_meshes = pytest.mark.skipif(not MESHES.is_dir(), reason="the shared example meshes are not beside the repo")
+from example_meshes import MESHES  # noqa: E402  (examples/meshes of the repository)
 
 
 def _mesh(seed=0, n=14):
@@ -66,7 +64,6 @@ def test_m7_exact_and_sampled(svc):
     assert inside >= 0.8 * len(a["labels"])  # 95 % intervals: most cover the exact value (26 of 29 here)
 
 
-@needs_meshes
 def test_m6_over_http_on_a_shared_mesh(client):
     data = np.load(MESHES / "corner_fold_1.npz")
     body = {"vertices": data["vertices"].tolist(), "corners": data["corners"].tolist(), "m": 6}

@@ -8,10 +8,9 @@ from pathlib import Path
 import pytest
 
 NOTEBOOK = Path(__file__).resolve().parents[2] / "examples" / "quickstart.ipynb"
-MESHES = Path(__file__).resolve().parents[3] / "shared" / "meshes"
+from example_meshes import MESHES  # noqa: E402  (examples/meshes of the repository)
 
 
-@pytest.mark.skipif(not MESHES.is_dir(), reason="the shared example meshes are not beside the repo")
 def test_quickstart_executes(store_path_n6, tmp_path, monkeypatch):
     nbformat = pytest.importorskip("nbformat")
     nbclient = pytest.importorskip("nbclient")

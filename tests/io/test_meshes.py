@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import io
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,8 +10,7 @@ import pytest
 from service.core.errors import InvalidInput
 from service.io import format_of, read_mesh
 
-MESHES = Path(__file__).resolve().parents[3] / "shared" / "meshes"
-pytestmark = pytest.mark.skipif(not MESHES.is_dir(), reason="the shared example meshes are not beside the repo")
+from example_meshes import MESHES  # noqa: E402  (examples/meshes of the repository)
 
 
 def test_obj_indices_match_the_npz():

@@ -11,7 +11,7 @@ import pytest
 from service.cli import main
 from service.label import COLUMNS, label
 
-MESHES = Path(__file__).resolve().parents[3] / "shared" / "meshes"
+from example_meshes import MESHES  # noqa: E402  (examples/meshes of the repository)
 
 
 def _grid(nx=9, ny=6):

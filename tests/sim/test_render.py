@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,7 +10,7 @@ from service.core.errors import InvalidInput
 from render_checks import vertex_pixels_hold_their_depth
 from service.sim.render import CAMERA_HEIGHT, NO_ZONE, TABLE, render, window
 
-MESHES = Path(__file__).resolve().parents[3] / "shared" / "meshes"
+from example_meshes import MESHES  # noqa: E402  (examples/meshes of the repository)
 
 
 def grid(nx=37, ny=17, lx=0.6, ly=0.4, z=0.003):

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from fractions import Fraction
 from itertools import permutations
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,7 +15,7 @@ from service.core.mesh.distribution import distance_matrix, distribution, mesh_s
 from service.core.geometry.signs import encode, triples
 from service.core.stratify import build_stratification
 
-MESHES = Path(__file__).resolve().parents[4] / "shared" / "meshes"
+from example_meshes import MESHES  # noqa: E402  (examples/meshes of the repository)
 
 
 @pytest.fixture(scope="module")
@@ -140,7 +139,6 @@ def test_distance_matrix():
         distance_matrix([1.0, 2.0])
 
 
-@pytest.mark.skipif(not MESHES.is_dir(), reason="the shared example meshes are not beside the repo")
 def test_example_meshes(strat5):
     """The shared MuJoCo cloths: zones agree with the oracle, and poses differ (Fig 13)."""
     hists = {}

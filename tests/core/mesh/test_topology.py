@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,7 +9,7 @@ import pytest
 from service.core.errors import InvalidInput
 from service.core.mesh.topology import angle_sums, auto_corners, boundary_loops
 
-MESHES = Path(__file__).resolve().parents[4] / "shared" / "meshes"
+from example_meshes import MESHES  # noqa: E402  (examples/meshes of the repository)
 
 
 def _grid(nx, ny):
@@ -63,7 +62,6 @@ def test_refusals(make, message):
     assert str(e.value).startswith(message)
 
 
-@pytest.mark.skipif(not MESHES.is_dir(), reason="the shared example meshes are not beside the repo")
 @pytest.mark.parametrize("pose", ["flat", "corner_fold_1", "corner_fold_2", "half_fold"])
 def test_shared_meshes_find_their_named_corners(pose):
     data = np.load(MESHES / f"{pose}.npz")
