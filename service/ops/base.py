@@ -15,7 +15,17 @@ from ..core.graph.atlas import Atlas, NotAStratum, link_sub_atlases
 from ..core.strata.model import KIND_DESCRIPTIONS, Stratification
 from ..core.geometry.signs import encode, from_string, n_from_length, triples
 
-__all__ = ["ServiceBase", "Limits", "NotStored", "PayloadTooLarge", "describe_kind"]
+__all__ = ["ServiceBase", "Limits", "NotStored", "PayloadTooLarge", "describe_kind", "DEGENERATE_LISTED", "listed_triples"]
+
+#: an answer lists at most this many degenerate triples per configuration or frame (each is a
+#: ``0`` in its ``signs`` anyway; ``degenerate_count`` counts them all): with the sign budget
+#: this bounds a classify answer (see the README's limits)
+DEGENERATE_LISTED = 32
+
+
+def listed_triples(mask, tri) -> list[list[int]]:
+    """The first :data:`DEGENERATE_LISTED` triples (1-based) where ``mask`` is true."""
+    return [[a + 1 for a in tri[t]] for t in np.flatnonzero(mask)[:DEGENERATE_LISTED].tolist()]
 
 
 class NotStored(ClothstrataError, LookupError):

@@ -16,11 +16,17 @@ from ..core.geometry.frames import check_up, plane_basis, rows_to_points, to_pla
 from ..core.geometry.orientation import CCW_ERRBOUND_A, near_walls, orientation_signs
 from ..core.geometry.signs import encode_many, to_string, triples
 from .base import PayloadTooLarge, ServiceBase
+from .classify import _LISTED
 from .deadline import checkpoint
 
 __all__ = ["BatchOps"]
 
 _ANSWER_CACHE_MAX = 1 << 17
+#: a batch lists at most this many times ``max_consistent`` consistent strata in all (the first
+#: configurations on walls list theirs; later ones list fewer, down to none, and say so in
+#: ``note``; ``consistent_count`` always counts them all): with the sign budget and
+#: DEGENERATE_LISTED this bounds a batch's answer
+LISTED_PER_BATCH = 50
 
 
 def _float_exact(rows: np.ndarray, arr: np.ndarray):
@@ -118,6 +124,7 @@ class BatchOps(ServiceBase):
                 "n": n,
                 "signs": body["signs"],
                 "degenerate": [],
+                "degenerate_count": 0,
                 "stored": True,
                 "stratum": body,
                 "consistent": [body["signs"]],
@@ -142,6 +149,7 @@ class BatchOps(ServiceBase):
         return {
             **a,
             "degenerate": [],
+            "degenerate_count": 0,
             "stratum": stratum,
             "consistent": list(a["consistent"]),
             "states": states,
@@ -170,14 +178,18 @@ class BatchOps(ServiceBase):
             for rows, arr in _shape_groups(configurations):
                 for r, key in zip(rows.tolist(), self._keys_of(arr, tolerance, normal, up, row_format)):
                     out[r] = key
-        for i, r in enumerate(out):
-            if r is None:
-                checkpoint()  # the request's deadline, or its client gone: stop here
-                try:
-                    out[i] = self.classify(configurations[i], tolerance, normal, up=up, row_format=row_format)
-                except ClothstrataError as exc:
-                    exc.args = (f"configurations[{i}]: {exc.args[0]}",) + exc.args[1:]
-                    raise
+        token = _LISTED.set([LISTED_PER_BATCH * self.limits.max_consistent])
+        try:
+            for i, r in enumerate(out):
+                if r is None:
+                    checkpoint()  # the request's deadline, or its client gone: stop here
+                    try:
+                        out[i] = self.classify(configurations[i], tolerance, normal, up=up, row_format=row_format)
+                    except ClothstrataError as exc:
+                        exc.args = (f"configurations[{i}]: {exc.args[0]}",) + exc.args[1:]
+                        raise
+        finally:
+            _LISTED.reset(token)
         return out
 
     def stratum_indices(

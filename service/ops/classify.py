@@ -4,6 +4,7 @@ Batches and arrays are :mod:`service.ops.batch`."""
 
 from __future__ import annotations
 
+from contextvars import ContextVar
 from typing import Mapping
 
 import numpy as np
@@ -16,12 +17,17 @@ from ..core.perception.noise import estimate, noise_factors
 from ..core.geometry.orientation import coincident_pairs, near_walls, orientation_signs
 from ..core.geometry.signs import MAX_CODE_N, encode, to_string, triples
 from ..core.strata.symmetry import sn_label
-from .base import NotStored, PayloadTooLarge, ServiceBase
+from .base import NotStored, PayloadTooLarge, ServiceBase, listed_triples
 
 __all__ = ["ClassifyOps"]
 
 #: samples drawn when a noise request does not say
 DEFAULT_SAMPLES = 10_000
+
+
+#: in a batch: [consistent strata the batch may still list]; None outside one (see
+#: :meth:`~service.ops.batch.BatchOps.classify_keys`)
+_LISTED: ContextVar[list | None] = ContextVar("clothstrata_listed", default=None)
 
 
 def _occluded(points) -> list[int]:
@@ -116,7 +122,8 @@ class ClassifyOps(ServiceBase):
         return {
             "n": n,
             "signs": signs,
-            "degenerate": [[a + 1 for a in tri[t]] for t in np.nonzero(degenerate)[0].tolist()],
+            "degenerate": listed_triples(degenerate, tri),
+            "degenerate_count": int(np.count_nonzero(degenerate)),
             "stored": n in self.atlases,
             "stratum": None,
             "consistent": [],
@@ -158,11 +165,11 @@ class ClassifyOps(ServiceBase):
         found = atlas.consistent(s, degenerate)
         self._summarise(out, atlas, found)
         out["note"] = (
-            f"{len(out['degenerate'])} triple(s) lie on a wall"
+            f"{out['degenerate_count']} triple(s) lie on a wall"
             + (f" or within {tolerance} of one" if tolerance > 0 else "")
             + "; "
             f"{found.size} stored strata resolve them"
-            + (f" (the first {self.limits.max_consistent} listed)" if found.size > self.limits.max_consistent else "")
+            + (f" (the first {len(out['consistent'])} listed)" if len(out["consistent"]) < found.size else "")
             + "; states listed are those all of them share"
         )
         return out
@@ -208,8 +215,8 @@ class ClassifyOps(ServiceBase):
             out["note"] = (
                 f"{names} occluded: {found.size} of {atlas.n_strata} stored strata agree with the signs of the "
                 f"{len(known)} known points"
-                + (f" (the first {self.limits.max_consistent} listed)" if found.size > self.limits.max_consistent else "")
-                + (f"; {len(out['degenerate'])} known triple(s) on a wall or near one, resolved either way" if wall.any() else "")
+                + (f" (the first {len(out['consistent'])} listed)" if len(out["consistent"]) < found.size else "")
+                + (f"; {out['degenerate_count']} known triple(s) on a wall or near one, resolved either way" if wall.any() else "")
                 + "; states listed are those all of them share"
             )
         if out["states"] and found.size == atlas.n_strata:
@@ -271,7 +278,12 @@ class ClassifyOps(ServiceBase):
         """consistent (capped), consistent_count, states all agree on, possible counts."""
         n = atlas.n
         out["consistent_count"] = int(found.size)
-        out["consistent"] = [self._signs(c, n) for c in atlas.codes[found[: self.limits.max_consistent]]]
+        cap = self.limits.max_consistent
+        allowance = _LISTED.get()
+        if allowance is not None:  # a batch: what is left of its listing allowance
+            cap = min(cap, allowance[0])
+            allowance[0] -= min(cap, int(found.size))
+        out["consistent"] = [self._signs(c, n) for c in atlas.codes[found[:cap]]]
         out["possible"] = {"strata": int(found.size)}
         for kind, labels in atlas.strat.states.items():
             uniq = np.unique(np.asarray(labels)[found])

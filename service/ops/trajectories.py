@@ -11,7 +11,7 @@ from ..core.geometry.frames import plane_warnings, rows_to_points, to_plane
 from ..core.graph.atlas import alignment
 from ..core.geometry.signs import encode_many, n_triples, to_string, triples
 from ..core.perception.trajectory import crossings
-from .base import PayloadTooLarge, ServiceBase
+from .base import PayloadTooLarge, ServiceBase, listed_triples
 
 __all__ = ["TrajectoryOps"]
 
@@ -111,7 +111,8 @@ class TrajectoryOps(ServiceBase):
                     "signs": to_string(row),
                     "stratum": None,
                     "states": {},
-                    "degenerate": [[v + 1 for v in tri[t]] for t in np.nonzero(row == 0)[0].tolist()],
+                    "degenerate": listed_triples(row == 0, tri),
+                    "degenerate_count": int(np.count_nonzero(row == 0)),
                 }
                 for row in signs
             ]
@@ -127,7 +128,8 @@ class TrajectoryOps(ServiceBase):
                     "signs": to_string(row),
                     "stratum": None,
                     "states": {},
-                    "degenerate": [[v + 1 for v in tri[t]] for t in np.nonzero(row == 0)[0].tolist()],
+                    "degenerate": listed_triples(row == 0, tri),
+                    "degenerate_count": int(np.count_nonzero(row == 0)),
                 })
                 continue
             s = self._signs(code, n)
@@ -138,6 +140,7 @@ class TrajectoryOps(ServiceBase):
                 "stratum": s if idx >= 0 else None,
                 "states": dict(states[idx]) if idx >= 0 else {},
                 "degenerate": [],
+                "degenerate_count": 0,
             })
         return out
 

@@ -110,7 +110,11 @@ class ClassifyResult(BaseModel):
         description="exact signs; `0` marks an exactly collinear triple, `?` a triple with an occluded point",
         json_schema_extra={"pattern": CLASSIFY_SIGNS_PATTERN},
     )
-    degenerate: list[list[int]] = Field(description="triples (1-based) on a wall or within tolerance of one")
+    degenerate: list[list[int]] = Field(
+        description="triples (1-based) on a wall or within tolerance of one: the first 32 "
+        "(each is a `0` in `signs`; `degenerate_count` counts them all)"
+    )
+    degenerate_count: int = Field(default=0, description="how many triples are degenerate (`degenerate` lists the first 32)")
     stored: bool = Field(description="whether the store holds strata of this n")
     stratum: Stratum | None = Field(description="the stratum, when no triple is degenerate and n is stored")
     consistent: list[SignsOut] = Field(description="stored strata agreeing with every non-degenerate sign (capped)")

@@ -59,7 +59,10 @@ class TrajectoryFrame(BaseModel):
     signs: str = Field(description="exact signs of the frame; `0` marks a collinear triple")
     stratum: str | None = Field(description="the stored stratum (its signs; details at /v1/strata/{signs}); null on a wall")
     states: dict[str, str] = Field(description="kind -> state label (empty on a wall)")
-    degenerate: list[list[int]] = Field(description="triples (1-based) exactly on a wall in this frame")
+    degenerate: list[list[int]] = Field(
+        description="triples (1-based) exactly on a wall in this frame: the first 32 (each is a `0` in `signs`; `degenerate_count` counts them all)"
+    )
+    degenerate_count: int = Field(default=0, description="how many triples are degenerate (`degenerate` lists the first 32)")
 
 
 class StateChange(BaseModel):
