@@ -14,6 +14,7 @@ bodies, and raises the core's exceptions (``service.core.errors``, ``service.cor
 from .base import Limits, NotStored, PayloadTooLarge, describe_kind
 from .batch import BatchOps
 from .classify import ClassifyOps
+from .episodes import EpisodeOps
 from .mesh import MeshOps
 from .meshplans import MeshPlanOps
 from .meta import MetaOps
@@ -29,7 +30,7 @@ __all__ = ["Service", "Limits", "NotStored", "PayloadTooLarge", "SimulatorUnavai
 
 
 class Service(StrataOps, ClassifyOps, BatchOps, TransitionOps, StateOps, PictureOps, MeshPlanOps, MeshOps, MetaOps, PlanOps,
-              TrajectoryOps):
+              TrajectoryOps, EpisodeOps):
     """Every query over a set of stratifications (one per n), loaded once.
 
     A thin facade: each concern lives in its own module of :mod:`service.ops` as a mixin over

@@ -37,6 +37,7 @@ from .movecells import cell_exists, far_box, incident, infeasible_core
 from .plansearch import DEFAULT_MARGIN, _middle, _Node, _Search
 from .planverify import verify_plan, verify_step
 from .robust import Uncertainty, step_success
+from .robustsearch import RobustSearch
 
 __all__ = [
     "Step",
@@ -274,13 +275,14 @@ class Planner:
                 default_box = False
         args = (self, X0, signs, src, targets, dist, mov, clearance, box, scale, max_steps, budget)
         robust = unc if objective == "robust" else None
-        search = _Search(*args)
+        kind = _Search if robust is None else RobustSearch
+        search = kind(*args)
         search.tick, search.robust = tick, robust
         goal = search.run()
         if goal is None and default_box:
             # a needed cell may lie beyond the default box: retry where every cell reaches
             box = self._widen(X0, box)
-            search = _Search(*args[:8], box, *args[9:11], max(budget - search.attempts, budget // 3))
+            search = kind(*args[:8], box, *args[9:11], max(budget - search.attempts, budget // 3))
             search.tick, search.robust = tick, robust
             goal = search.run()
         if goal is None:

@@ -26,7 +26,6 @@ __all__ = ["DEFAULT_MARGIN"]
 DEFAULT_MARGIN = 0.05
 _SLACK = 1e-9  # float safety factor on the required clearance
 _MAX_REPOSITIONS = 2  # in a row
-_ALTERNATIVES = 4  # plans of the shortest length a robust search compares
 
 
 @dataclass(eq=False)
@@ -43,6 +42,7 @@ class _Node:
     gens: list = field(default_factory=list)
     logp: float = 0.0  # log success probability of the steps so far (robust searches only)
     success: tuple | None = None  # (p, bound) of the step into this node (robust searches only)
+    reps_done: bool | None = None  # whether its repositions were ranked (robust searches only)
 
 
 class _Search:
@@ -61,7 +61,6 @@ class _Search:
         self.best: dict = {}
         self.root = _Node(X0, signs, src, 0, 0, None, -1, -1, 0)
         self.robust = None  # an Uncertainty: place each point where it most likely lands
-        self.found: list[_Node] = []
 
     def why(self) -> str:
         out = f"no single-point plan found after {self.attempts} placements"
@@ -95,8 +94,6 @@ class _Search:
         seq = 1
         while heap and self.attempts < budget:
             key, ng, st, _, phase, node = heapq.heappop(heap)
-            if self.found and w == 1 and key > self.found[0].g:
-                break  # no plan as short as those found is left
             if not node.gens:
                 node.gens = [self._successors(node, 0), self._successors(node, 1)]
             child = next(node.gens[phase], None)
@@ -108,21 +105,10 @@ class _Search:
             heapq.heappush(heap, (key, ng, st, seq, phase, node))
             seq += 1
             if child.index in self.targets:
-                if self.robust is None:
-                    return child
-                # robust: a few more plans of the same length, within a small extra budget
-                if not self.found:
-                    budget = min(budget, self.attempts + max(8, self.attempts // 2))
-                if not self.found or child.g == self.found[0].g:
-                    self.found.append(child)
-                if len(self.found) >= _ALTERNATIVES:
-                    break
-                continue
+                return child
             ck = child.g + w * self.dist[child.index]
             heapq.heappush(heap, (ck, -child.g, child.steps, seq, 0, child))
             seq += 1
-        if self.found:
-            return max(self.found, key=lambda c: (c.logp, -c.steps))
         return None
 
     def _successors(self, node: _Node, phase: int):
@@ -155,7 +141,7 @@ class _Search:
             if child is not None:
                 yield child
 
-    def _place(self, node: _Node, m: int, pos: int, v: int) -> _Node | None:
+    def _place(self, node: _Node, m: int, pos: int, v: int, start=None) -> _Node | None:
         self.attempts += 1
         if self.tick is not None and self.attempts % 32 == 0:
             self.tick()
@@ -176,7 +162,7 @@ class _Search:
         goal = self.goal if pos >= 0 else None
         y = succ = None
         if self.robust is not None:
-            found = robust_point(node.X, m, want, self.box, self.robust, self.required, self.scale, exact)
+            found = robust_point(node.X, m, want, self.box, self.robust, self.required, self.scale, exact, start)
             if found is not None:
                 y, succ = found
         if y is None:

@@ -151,9 +151,10 @@ def step_success(X_after, m: int, unc: Uncertainty) -> tuple[float, float]:
     return mass(X[m], cov, Hm)
 
 
-def _deepest(H: np.ndarray, L: np.ndarray, origin) -> np.ndarray | None:
-    """The centre of the largest disc inside {a x + b y + c > 0} (bounded) in the metric whitened
-    by L: a linear programme in (w, r), solved over the vertices (triples of bounding lines)."""
+def deepest(H: np.ndarray, L: np.ndarray, origin) -> tuple[np.ndarray, float] | None:
+    """(centre, radius) of the largest disc inside {a x + b y + c > 0} (bounded) in the metric
+    whitened by L: a linear programme in (w, r), solved over the vertices (triples of bounding
+    lines); None when the region is empty."""
     cell = Cell(H, L, origin)
     nu, c = cell.nu, cell.c
     k = len(c)
@@ -172,32 +173,53 @@ def _deepest(H: np.ndarray, L: np.ndarray, origin) -> np.ndarray | None:
     if not feas.any():
         return None
     best = np.argmax(np.where(feas, rho, -np.inf))
-    return cell.origin + L @ w[best]
+    return cell.origin + L @ w[best], float(rho[best])
 
 
-def robust_point(X, m: int, want, box, unc: Uncertainty, required: float, scale: float, check):
+def with_box(H: np.ndarray, box) -> np.ndarray:
+    """The half-planes H and those of the box (x0, y0, x1, y1)."""
+    x0, y0, x1, y1 = box
+    return np.concatenate([H, [[1.0, 0.0, -x0], [-1.0, 0.0, x1], [0.0, 1.0, -y0], [0.0, -1.0, y1]]])
+
+
+def probe_cov(unc: Uncertainty) -> np.ndarray:
+    """A covariance of the shape a placement under ``unc`` has, before its cell is known: the
+    actuation plus the points' mean noise variance (isotropic), or the identity."""
+    out = np.zeros((2, 2)) if unc.actuation is None else np.asarray(unc.actuation, dtype=np.float64)
+    if unc.factors is not None and np.any(unc.factors):
+        out = out + float(np.mean((unc.factors**2).sum(axis=(1, 2)))) / 2.0 * np.eye(2)
+    return out if out[0, 0] > 0 else np.eye(2)
+
+
+def robust_point(X, m: int, want, box, unc: Uncertainty, required: float, scale: float, check, start=None):
     """(y, (p, bound)): a position for m in its cell with signs ``want`` (inside ``box``)
     maximising the success probability p under ``unc``, keeping every incident height >=
     required * scale, exactly checked by ``check(y)``; or None (no such cell, or the optimum
-    breaks the clearance)."""
+    breaks the clearance). ``start``: the cell's deepest point for :func:`probe_cov`, if known."""
     X = np.asarray(X, dtype=np.float64)
     H = cell_halfplanes(X, m, want)
     x0, y0, x1, y1 = box
-    Hb = np.concatenate([H, [[1.0, 0.0, -x0], [-1.0, 0.0, x1], [0.0, 1.0, -y0], [0.0, -1.0, y1]]])
-    probe = np.eye(2) if unc.actuation is None else np.asarray(unc.actuation, dtype=np.float64)
+    Hb = with_box(H, box)
+    probe = probe_cov(unc)
     Lp = whiten(probe)
-    start = _deepest(Hb, Lp, X[m])
+    given = start is not None
     if start is None:
-        return None
+        found = deepest(Hb, Lp, X[m])
+        if found is None:
+            return None
+        start = found[0]
     cov = effective_cov(X, m, H, start, unc)
     if cov is None:
         y, cell = start, None
     else:
         L = whiten(cov)
-        if not np.allclose(L, Lp, rtol=1e-3, atol=0.0):
-            start = _deepest(Hb, L, start)
-            if start is None:
+        if not given and not np.allclose(L, Lp, rtol=1e-2, atol=0.0):
+            # the deepest point in the metric of the placement's own covariance (a search gives
+            # the one of probe_cov, close to it: the ascent below starts from either)
+            found = deepest(Hb, L, start)
+            if found is None:
                 return None
+            start = found[0]
         cell = Cell(H, L, start)
         y = maximise(start, cov, H, box, cell=cell)
     U, V, A, B, C = coefficients(X, m)

@@ -280,17 +280,34 @@ def gradient(mean, cov, halfplanes) -> np.ndarray:
     return np.linalg.solve(L.T, g)  # d/dm = L^-T d/dw
 
 
+def _q_approx(x: np.ndarray) -> np.ndarray:
+    """Q(x) = P(N(0, 1) > x) to about 1e-7 (Abramowitz & Stegun 7.1.26), vectorised: for the
+    optimiser's directions only; the masses themselves use erfc."""
+    z = np.abs(x) / sqrt(2.0)
+    t = 1.0 / (1.0 + 0.3275911 * z)
+    poly = t * (0.254829592 + t * (-0.284496736 + t * (1.421413741 + t * (-1.453152027 + t * 1.061405429))))
+    half = 0.5 * poly * np.exp(-np.minimum(z * z, 1e300))
+    return np.where(x >= 0, half, 1.0 - half)
+
+
 def _grad_hess_w(h, nu, s1, s2) -> tuple[np.ndarray, np.ndarray]:
     """(gradient, Hessian) of the mass in the whitened mean: each edge's end moves along u as
-    the foot of the mean does (ds/dmu = -u) and its offset h along nu (dh/dmu = nu)."""
+    the foot of the mean does (ds/dmu = -u) and its offset h along nu (dh/dmu = nu). Phi to
+    1e-7 (:func:`_q_approx`): the optimiser's direction, not a reported number."""
     dens = _INV_SQRT_2PI * np.exp(-0.5 * h * h)
-    dphi = _phi_upper(s1) - _phi_upper(s2)
+    dphi = _q_approx(s1) - _q_approx(s2)
     e1 = _INV_SQRT_2PI * np.exp(-0.5 * np.minimum(s1 * s1, 1e300))
     e2 = _INV_SQRT_2PI * np.exp(-0.5 * np.minimum(s2 * s2, 1e300))
-    u = np.stack([nu[:, 1], -nu[:, 0]], axis=1)
-    g = (nu * (dens * dphi)[:, None]).sum(axis=0)
-    Hs = -np.einsum("k,ki,kj->ij", h * dens * dphi, nu, nu) - np.einsum("k,ki,kj->ij", dens * (e2 - e1), nu, u)
-    return g, 0.5 * (Hs + Hs.T)
+    w = dens * dphi
+    g = np.array([(nu[:, 0] * w).sum(), (nu[:, 1] * w).sum()])
+    a = -h * w
+    b = -dens * (e2 - e1)
+    n0, n1 = nu[:, 0], nu[:, 1]
+    u0, u1 = n1, -n0
+    h00 = (a * n0 * n0 + b * n0 * u0).sum()
+    h11 = (a * n1 * n1 + b * n1 * u1).sum()
+    h01 = 0.5 * ((a * n0 * n1 + b * n0 * u1).sum() + (a * n1 * n0 + b * n1 * u0).sum())
+    return g, np.array([[h00, h01], [h01, h11]])
 
 
 def maximise(start, cov, halfplanes, box=None, iterations: int = 16, cell: Cell | None = None) -> np.ndarray:
@@ -356,6 +373,8 @@ def maximise(start, cov, halfplanes, box=None, iterations: int = 16, cell: Cell 
         if not t > 0:
             break
         d0 = float(g @ dw)
+        if d0 * t < 1e-11:  # the step would gain less than this much probability
+            break
         for _ in range(30):
             v = w + t * dw
             g2, H2 = at(v)
