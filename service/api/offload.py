@@ -40,6 +40,7 @@ import time
 from typing import Any
 
 from ..ops.deadline import WorkCancelled, WorkToken, _current as _token_var
+from .memory import trim_if_grown
 from .problems import PROBLEM_JSON, deadline_response, problem_body
 
 __all__ = ["BodyGate", "WorkPool", "replay", "run_sync", "SHUTDOWN_DETAIL"]
@@ -187,6 +188,7 @@ class WorkPool:
                         loop.run_until_complete(loop.create_task(coro, context=job.context))
                     except BaseException as exc:  # handed to the main loop, which answers or logs
                         error = exc
+                    trim_if_grown()  # a large request's freed heap goes back to the system
                 try:
                     job.loop.call_soon_threadsafe(self._finished, job, error)
                 except RuntimeError:  # the request's loop is closed (shutdown): nobody waits for it
