@@ -69,6 +69,7 @@ nav:
       - Perception: perception.md
       - Motion plans: plans.md
       - Meshes: meshes.md
+      - Folding and plans: primitives.md
       - Datasets: datasets.md
       - Serving and security: serving.md
       - The store: store.md
