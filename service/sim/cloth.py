@@ -62,7 +62,7 @@ def model_xml(rest: np.ndarray, faces: np.ndarray, graspable: Sequence[int], par
     return f"""<mujoco model="clothstrata-cloth">
   <option timestep="{params.timestep:.9g}" gravity="0 0 {-params.gravity:.9g}" integrator="Euler"
           solver="CG" tolerance="{params.solver_tolerance:.9g}" iterations="{int(params.solver_iterations)}"
-          cone="pyramidal" noslip_iterations="{int(params.noslip_iterations)}"/>
+          cone="pyramidal" noslip_iterations="0"/>
   <size memory="{max(64, 1 + len(rest) // 4)}M"/>
   <worldbody>
     <geom name="table" type="plane" size="0 0 1" friction="{mat.friction:.9g} 0.005 0.0001"/>
@@ -211,6 +211,14 @@ class ClothSim:
         hide a cloth at rest, while a slow creep (a fold unrolling) is still caught."""
         p = self.params
         budget = p.settle_time if budget is None else budget
+        self.model.opt.noslip_iterations = int(p.noslip_iterations)  # only while settling
+        try:
+            return self._settle(budget)
+        finally:
+            self.model.opt.noslip_iterations = 0
+
+    def _settle(self, budget: float) -> bool:
+        p = self.params
         every = max(1, int(round(p.settle_hold / 8 / p.timestep)))
         window = int(math.ceil(p.settle_hold / (every * p.timestep) - 1e-9))
         tol = p.settle_speed * p.settle_hold

@@ -63,8 +63,9 @@ class SimParams:
 
     - ``timestep``: s (default 0.002; Euler integration, CG solver).
     - ``solver_tolerance``, ``solver_iterations``: MuJoCo's constraint solver (1e-4, 100).
-    - ``noslip_iterations``: MuJoCo's no-slip friction pass (default 3): without it soft
-      friction lets a heap creep for seconds and many drops never settle.
+    - ``noslip_iterations``: MuJoCo's no-slip friction pass while settling (default 3; off
+      while grasps move, where it only costs): without it soft friction lets a heap creep for
+      seconds and many drops never settle.
     - ``lift_height``: least height in m a carried vertex is lifted over its straight path
       (default 0.05); the arc is at least ``lift_ratio`` (0.5) of the distance carried high,
       so a corner fold's corner moves on about the semicircle of the ideal fold.

@@ -6,12 +6,14 @@ grasped and the path segments they follow before they are released.
 
 - ``{"type": "fold", "line": [[x1, y1], [x2, y2]]}``: the boundary vertices strictly left of
   the directed line, seen from above, are grasped and turned rigidly by 180 degrees about the
-  line (raised to 1.5 flex radii above the lowest vertex), so each lands on its mirror image
-  one layer above the rest, and are let go. The rest of the cloth follows them.
+  line (raised so that they land on their mirror images a little more than one thickness above
+  the highest vertex that stays: 1.5 flex radii above the table for a flat cloth), and are let
+  go. The rest of the cloth follows them.
 - ``{"type": "corner-fold", "corner": c, "to": [x, y]}``: ``pick-place`` of corner c (1..4).
 - ``{"type": "pick-place", "vertex": v, "to": [x, y]}``: vertex v is carried on an arc (at
   least ``SimParams.lift_height`` high, and ``lift_ratio`` of the distance) to ``to``,
-  lowered to 1.75 thicknesses above the table, and let go.
+  lowered to 1.25 thicknesses above the highest vertex near ``to`` (at least 1.75 above the
+  table), and let go.
 - ``{"type": "flip", "axis": [[x1, y1], [x2, y2]]}``: every boundary vertex is grasped; the
   cloth is lifted clear of the table, turned by 180 degrees about the axis and laid down, so
   it lands mirrored across the axis with its layer order reversed.
@@ -74,6 +76,12 @@ def _int(value, what: str) -> int:
     return int(value)
 
 
+def _spacing(pos: np.ndarray, faces: np.ndarray) -> float:
+    """The median edge length of the first faces (a local length scale of the mesh)."""
+    f = np.asarray(faces[:256])
+    return float(np.median(np.linalg.norm(pos[f[:, 0]] - pos[f[:, 1]], axis=1)))
+
+
 def _check_reach(pos: np.ndarray, to: np.ndarray) -> None:
     lo, hi = pos[:, :2].min(axis=0), pos[:, :2].max(axis=0)
     size = float(np.linalg.norm(hi - lo))
@@ -113,7 +121,11 @@ def plan(positions: np.ndarray, faces: np.ndarray, corners, primitive: dict,
         to = _point2(primitive.get("to"), "to")
         _check_reach(pos, to)
         start = pos[vertex]
-        goal = np.array([to[0], to[1], 3.5 * radius])
+        # laid one thickness and a bit above whatever lies near ``to`` (the table, or layers)
+        near = np.linalg.norm(pos[:, :2] - to, axis=1) < max(4 * radius, _spacing(pos, faces))
+        near[vertex] = False
+        below = float(pos[near, 2].max()) if near.any() else radius
+        goal = np.array([to[0], to[1], max(3.5 * radius, below + 2.5 * radius)])
         dist = float(np.linalg.norm(goal[:2] - start[:2]))
         height = max(params.lift_height, params.lift_ratio * dist)
         return [Stage([vertex], [motions.arc(goal[None, :], height, params.speed)])], warnings
@@ -128,7 +140,13 @@ def plan(positions: np.ndarray, faces: np.ndarray, corners, primitive: dict,
             return [], warnings
         if _left(pos, a, b).all():
             warnings.append("the whole cloth lies left of the fold line: it was turned over, not folded")
-        axis_point = np.array([a[0], a[1], zmin + 1.5 * radius])
+        # the hinge's height: each grasped vertex lands at 2 h - z, above what stays (by 2.5 radii)
+        staying = np.ones(len(pos), dtype=bool)
+        staying[grasped] = False
+        staying &= ~_left(pos, a, b)
+        top = float(pos[staying, 2].max()) if staying.any() else zmin
+        h = max(zmin + 1.5 * radius, 0.5 * (top + 2.5 * radius + float(pos[grasped, 2].min())))
+        axis_point = np.array([a[0], a[1], h])
         axis = np.array([b[0] - a[0], b[1] - a[1], 0.0])
         return [Stage(grasped.tolist(), [motions.rotate(axis_point, axis, math.pi, params.speed)])], warnings
 

@@ -154,3 +154,13 @@ def test_without_mujoco_import_works_and_calls_say_how_to_install(monkeypatch):
         sim.apply_mujoco(SMALL.rest_vertices, SMALL.faces, None, SMALL.corners, {"type": "flip", "axis": [[0, 0], [1, 0]]})
     assert str(err.value) == "install the simulator extra: pip install 'clothstrata[sim]'" == INSTALL_HINT
     assert issubclass(sim.SimUnavailable, ClothstrataError)
+
+
+def test_a_second_fold_lands_on_top_of_the_first():
+    first = _apply({"type": "corner-fold", "corner": 1, "to": [0.0, 0.0]})
+    second = apply_mujoco(first.vertices, SMALL.faces, SMALL.rest_vertices, SMALL.corners,
+                          {"type": "corner-fold", "corner": 3, "to": [0.0, 0.0]})
+    assert second.settled
+    p1, p3 = second.vertices[SMALL.corners[[0, 2]]]
+    assert np.linalg.norm(p3[:2]) < 0.02 and np.linalg.norm(p1[:2]) < 0.03
+    assert p3[2] > p1[2] + 0.002  # the second corner lies over the first
