@@ -90,7 +90,7 @@ class Server:
         import httpx
 
         env = env or {k: v for k, v in os.environ.items() if not k.startswith("CLOTHSTRATA_")}
-        env["CLOTHSTRATA_LOG_LEVEL"] = "warning"
+        env.setdefault("CLOTHSTRATA_LOG_LEVEL", "warning")
         self.base = f"http://127.0.0.1:{port}"
         t = time.perf_counter()
         self.proc = subprocess.Popen(args, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

@@ -28,7 +28,7 @@ from .. import __version__
 from ..ops import Service
 from ..ops.render import shutdown_renderers
 from . import drain
-from .budget import check_budget
+from .budget import COSTS, check_budget
 from .deps import StoreState
 from .docs import install_docs
 from .middleware import ApiKeyGate, FastPath, RequestContext
@@ -118,11 +118,14 @@ def create_app(settings: Settings | None = None, service: Service | None = None)
     app.state.pool = pool
     app.state.recognizer = Recognizer(settings.model)
     install_handlers(app)
+    # the probes first (routes are matched in order); the work-budget dependency only on the
+    # routers holding a budgeted route (every other request would solve it for nothing)
+    for router in (meta.router, classify.router, strata.router, transitions.router, plans.router, states.router,
+                   mesh.router, pictures.router, trajectories.router, recognize.router, primitives.router,
+                   primitives.pictures_router):
+        budgeted = any(getattr(r, "path", None) in COSTS for r in router.routes)
+        app.include_router(router, dependencies=[Depends(check_budget)] if budgeted else None)
     install_docs(app)
-    for module in (classify, strata, transitions, plans, states, mesh, pictures, meta, trajectories, recognize):
-        app.include_router(module.router, dependencies=[Depends(check_budget)])
-    app.include_router(primitives.router, dependencies=[Depends(check_budget)])
-    app.include_router(primitives.pictures_router, dependencies=[Depends(check_budget)])
     # added innermost first: RequestContext ends up outermost
     app.add_middleware(FastPath, routes={"/v1/classify": partial(classify.fast_answer, app.state)})
     app.add_middleware(
