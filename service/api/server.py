@@ -152,6 +152,7 @@ def run(settings: Settings | None = None, sock: socket.socket | None = None, app
 
         config = uvicorn.Config(app if app is not None else create_app(settings), **common)
         config.header_timeout = settings.header_timeout
+        config.max_client_connections = settings.max_client_connections
         _announce(settings.host, common["port"])
         server = uvicorn.Server(config)
         server.run(sockets=[sock])
@@ -161,6 +162,7 @@ def run(settings: Settings | None = None, sock: socket.socket | None = None, app
         common["timeout_worker_healthcheck"] = 30  # a worker loading the store on a busy machine is not dead
     config = uvicorn.Config("service.api.server:app_from_environment", factory=True, workers=settings.workers, **common)
     config.header_timeout = settings.header_timeout
+    config.max_client_connections = settings.max_client_connections
     Supervisor = _supervisor()
 
     _announce(settings.host, common["port"])

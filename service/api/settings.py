@@ -83,6 +83,9 @@ class Settings(BaseSettings):
     body_idle_timeout: float = Field(default=5.0, gt=0, description="longest pause while sending a body (408 beyond)")
     keep_alive_timeout: float = Field(default=5.0, gt=0, description="an idle keep-alive connection is closed after this")
     max_connections: int = Field(default=4096, ge=1, description="open connections and tasks before uvicorn answers 503")
+    max_client_connections: int = Field(
+        default=1024, ge=0, description="open connections of one client address (0: no limit); beyond, closed at once"
+    )
 
     # security
     api_keys: CommaList = Field(default_factory=list, description="accepted API keys (empty: no key needed)")
