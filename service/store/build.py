@@ -100,22 +100,19 @@ def compute_stratifications(
     ``WitnessError`` if a witness does not re-check.
     """
     _check_parameters(n_max, mode)
-    from service.core.stratify import build_stratification, verify_stratification
+    from service.core.stratify import build_stratification
 
     progress = progress or _noop
     strats: dict[int, Stratification] = {}
     timings: dict[str, float] = {}
     for n in range(N_MIN, int(n_max) + 1):
         t0 = time.perf_counter()
+        # build_stratification ends with verify_stratification (exact): the one in-memory check
         s = build_stratification(n, mode=mode, progress=lambda st, d, t, n=n: progress(f"n={n} {st}", d, t))
-        t1 = time.perf_counter()
-        progress(f"n={n} verify", 0, 1)
-        verify_stratification(s)
         progress(f"n={n} verify", 1, 1)
-        t2 = time.perf_counter()
         strats[n] = s
-        timings[f"build_n{n}"] = round(t1 - t0, 4)
-        timings[f"verify_n{n}"] = round(t2 - t1, 4)
+        timings[f"build_n{n}"] = round(time.perf_counter() - t0, 4)
+        timings[f"verify_n{n}"] = round(float(s.timings.get("verify", 0.0)), 4)  # inside build_n
     return strats, timings
 
 
@@ -144,8 +141,11 @@ def build_store(
         t0 = time.perf_counter()
         strats, timings = compute_stratifications(n_max, mode, progress)
         timings["compute"] = round(time.perf_counter() - t0, 4)
+        # every witness was just verified by build_stratification: no second check before the
+        # write (the written file is still re-verified from disk)
         info = _write_store(
-            url, strats, mode=mode, timings=timings, progress=progress, missed_dir=missed_dir, notify=notify
+            url, strats, mode=mode, timings=timings, progress=progress, missed_dir=missed_dir, notify=notify,
+            checked=True,
         )
     info["timings"]["total"] = round(time.perf_counter() - t0, 4)  # reported, not stored
     return info
@@ -261,12 +261,30 @@ def _write_content(
     hasher = ContentHasher()
     done = 0
     progress("write", 0, total)
-    for table, chunk in content_rows(strats):
+    spent = {"rows": 0.0, "insert": 0.0, "hash": 0.0}  # where the write's time goes (build_info)
+    rows = iter(content_rows(strats))
+    while True:
+        t0 = time.perf_counter()
+        item = next(rows, None)
+        t1 = time.perf_counter()
+        spent["rows"] += t1 - t0
+        if item is None:
+            break
+        table, chunk = item
         inserters[table](chunk)
+        t2 = time.perf_counter()
         hasher.add_rows(table, chunk)
+        spent["hash"] += time.perf_counter() - t2
+        spent["insert"] += t2 - t1
         done += len(chunk)
         progress("write", done, total)
+    _WRITE_SPLIT.clear()
+    _WRITE_SPLIT.update({f"write_{k}": round(v, 4) for k, v in spent.items()})
     return hasher.hexdigest()
+
+
+#: the split of the last _write_content's time (rows built, inserted, hashed), for build_info
+_WRITE_SPLIT: dict[str, float] = {}
 
 
 def _write_info(conn: Connection, info: dict) -> None:
@@ -310,7 +328,8 @@ def write_store(
         )
 
 
-def _write_store(url, strats, *, mode, timings, progress, missed_dir, notify) -> dict:
+def _write_store(url, strats, *, mode, timings, progress, missed_dir, notify, checked: bool = False) -> dict:
+    """``checked``: the caller verified every witness of ``strats`` just now (build_store)."""
     t_start = time.perf_counter()
     progress = progress or _noop
     if not strats:
@@ -322,7 +341,9 @@ def _write_store(url, strats, *, mode, timings, progress, missed_dir, notify) ->
     for n, s in strats.items():
         if s.n != n:
             raise StoreError(f"stratification for n={n} says n={s.n}")
-        check_witnesses(s)
+        if not checked:
+            check_witnesses(s)
+    t_checked = time.perf_counter()
     target = sqlite_path(url)
 
     counts = counts_of(strats)
@@ -355,6 +376,8 @@ def _write_store(url, strats, *, mode, timings, progress, missed_dir, notify) ->
         },
     }
     total = _total_rows(counts)
+    info["timings"]["write_check_witnesses"] = round(t_checked - t_start, 4)
+    info["timings"]["write_prepare"] = round(time.perf_counter() - t_checked, 4)
     files = MissedFiles(_missed_dir(url, missed_dir), missed)
     removed = files.remove_stale(target.absolute().name if target is not None else None)
     if removed:
@@ -378,6 +401,7 @@ def _finish_info(info: dict, sha: str, t_write: float, t_start: float) -> dict:
     info["timings"] = {
         **info["timings"],
         "write": round(t_write, 4),
+        **_WRITE_SPLIT,
         "write_store_total": round(time.perf_counter() - t_start, 4),
     }
     info["complete"] = True
