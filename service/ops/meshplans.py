@@ -39,6 +39,8 @@ class MeshPlanOps(PrimitiveOps):
     max_plan_beam = 8
     #: near-degenerate realisations of a degenerate named goal (placement noise, relative sigma)
     goal_samples = 64
+    #: the most vertices of a mesh to plan for (each step scores about 900 poses of it per beam node)
+    max_plan_vertices = 10_000
 
     def _target_counts(self, target, kind: str, labels: np.ndarray, table: np.ndarray, md, c, uv, tolerance, normal,
                        up, row_format) -> tuple[np.ndarray, dict, list[str]]:
@@ -176,6 +178,11 @@ class MeshPlanOps(PrimitiveOps):
             raise InvalidInput(f"distance_tolerance must be a finite number >= 0; got {distance_tolerance!r}")
         md = self._mesh_data(vertices, faces)
         raw = np.asarray(md.vertices, dtype=np.float64)
+        if raw.shape[0] > self.max_plan_vertices:
+            raise PayloadTooLarge(
+                f"a plan scores thousands of poses of the mesh: at most {self.max_plan_vertices:,} vertices; "
+                f"got {raw.shape[0]:,} (send a coarser mesh: the distribution of a subsample is close)"
+            )
         start = self._mesh(md, corners, kind, MESH_M, normal, tolerance, None, up, row_format)
         c = np.asarray(start["corners"], dtype=np.int64)
         local, basis = self._lift(raw, normal, up, row_format)

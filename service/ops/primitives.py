@@ -12,10 +12,10 @@ from math import isfinite
 
 import numpy as np
 
-from ..core.errors import ClothstrataError, InvalidInput
+from ..core.errors import ClothstrataError, InvalidInput, PayloadTooLarge
 from ..core.geometry.frames import check_up, plane_basis
-from ..core.mesh.batch import batch_counts
-from ..core.mesh.distribution import DEFAULT_TOLERANCE, M as MESH_M, absolute_tolerance, zone_table
+from ..core.mesh.batch import BatchCounts, batch_counts
+from ..core.mesh.distribution import DEFAULT_TOLERANCE, M as MESH_M, zone_table
 from ..core.mesh.primitives import (
     DEFAULT_THICKNESS,
     Primitive,
@@ -29,7 +29,7 @@ from ..core.mesh.primitives import (
     reflect,
 )
 from ..core.mesh.subsets import wilson_interval
-from .deadline import WorkCancelled, current_token
+from .deadline import WorkCancelled, checkpoint, current_token
 from .mesh import MeshOps
 
 __all__ = ["PrimitiveOps", "SimulatorUnavailable", "MODELS", "SIM_INSTALL"]
@@ -50,6 +50,8 @@ class PrimitiveOps(MeshOps):
     nearby_sigma = 1e-3  # relative to the cloth's bounding-box diagonal
     nearby_samples = 200
     max_nearby_samples = 2_000
+    #: the most samples x vertices the noise evaluates (the default samples shrink to fit, >= 16)
+    nearby_points = 4_000_000
 
     # -- frames ------------------------------------------------------------------------------
     def _lift(self, raw: np.ndarray, normal, up, row_format) -> tuple[np.ndarray, np.ndarray | None]:
@@ -196,7 +198,7 @@ class PrimitiveOps(MeshOps):
         if unknown:
             raise InvalidInput(f"noise takes sigma, samples and seed; not {', '.join(sorted(unknown))}")
         sigma = noise.get("sigma", self.nearby_sigma * diag)
-        n = noise.get("samples", self.nearby_samples)
+        n = noise.get("samples", min(self.nearby_samples, max(16, self.nearby_points // uv.shape[0])))
         seed = noise.get("seed", 0)
         if isinstance(sigma, bool) or not isinstance(sigma, (int, float)) or not (isfinite(sigma) and sigma > 0):
             raise InvalidInput(f"noise.sigma must be a number > 0 (in the vertices' units); got {sigma!r}")
@@ -204,10 +206,20 @@ class PrimitiveOps(MeshOps):
             raise InvalidInput(f"noise.samples must be an integer in 1..{self.max_nearby_samples}; got {n!r}")
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise InvalidInput(f"noise.seed must be an integer >= 0; got {seed!r}")
+        if n * uv.shape[0] > self.nearby_points:
+            raise PayloadTooLarge(
+                f"noise.samples x vertices may be at most {self.nearby_points:,}; {n} x {uv.shape[0]:,} is more"
+            )
         lines = perturbed_lines(prim, uv, c, float(sigma), n, seed)
-        poses = reflect(uv, lines) if prim.type == "flip" else fold_points(uv, lines)[0]
         labels, table = zone_table(self.atlas(MESH_M).strat, kind)
-        bc = batch_counts(poses, c, tolerance, labels, table)
+        step = max(1, 2_000_000 // uv.shape[0])
+        parts = []
+        for lo in range(0, n, step):
+            checkpoint()
+            chunk = lines[lo:lo + step]
+            poses = reflect(uv, chunk) if prim.type == "flip" else fold_points(uv, chunk)[0]
+            parts.append(batch_counts(poses, c, tolerance, labels, table))
+        bc = BatchCounts(*(np.concatenate([getattr(b, f) for b in parts]) for f in ("counts", "on_wall", "corner_signs", "corner_near")))
         binned = bc.counts.sum(axis=1, keepdims=True)
         hist = np.divide(bc.counts, binned, out=np.zeros(bc.counts.shape), where=binned > 0)
         keys = ["".join("+-0"[{1: 0, -1: 1, 0: 2}[int(s)]] for s in row) for row in bc.corner_signs.tolist()]

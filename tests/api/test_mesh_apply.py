@@ -203,3 +203,24 @@ def test_ideal_against_the_simulated_poses(svc):
                                                                             "to": (p1 + frac * (p3 - p1)).tolist()}, kind="sigma")
         d = float(np.linalg.norm(np.subtract(ideal["distribution"]["counts"], real["counts"])))
         assert 0 < d < ideal["distance"]  # closer to the real fold than the flat cloth is
+
+
+def test_m6_counts_pairs_of_vertices_and_keeps_before_aligned(client):
+    v, f, c = grid_cloth(nx=9, ny=5)
+    body = {"vertices": v.tolist(), "faces": f.tolist(), "corners": c, "m": 6}
+    r = client.post("/v1/mesh/apply", json={**body, "primitive": {"type": "corner-fold", "corner": 1, "to": [-0.1, -0.05]}})
+    got = r.json()
+    assert r.status_code == 200, r.text
+    d = got["distribution"]
+    assert d["m"] == 6 and d["subsets"] == 41 * 40 // 2 and len(got["before"]) == len(d["labels"]) == len(d["counts"])
+    assert sum(got["before"]) + client.post("/v1/mesh/distribution", json=body).json()["on_wall_count"] == d["subsets"]
+    half = client.post("/v1/mesh/apply", json={**body, "primitive": {"type": "fold", "line": [[0, -0.2], [0, 0.2]]}}).json()
+    assert half["nearby"] is None and "ask with m = 5 for the distribution just off this point" in half["warnings"][-1]
+
+
+def test_noise_work_is_bounded(client):
+    v, _, c = grid_cloth(nx=100, ny=50)
+    r = client.post("/v1/mesh/apply", json={"vertices": v.tolist(), "corners": c, "noise": {"samples": 2000},
+                                           "primitive": {"type": "fold", "line": [[0, -0.2], [0, 0.2]]}})
+    assert r.status_code == 413, r.status_code
+    _problem(r, 413, "payload-too-large", "noise.samples x vertices may be at most 4,000,000; 2000 x 5,000 is more")

@@ -89,16 +89,20 @@ def test_schema_errors_are_422(client, extra):
     assert r.status_code == 422 and r.json()["type"] == "/problems/invalid-request"
 
 
+_SV, _SF, _SC = grid_cloth(nx=13, ny=9)
+SMALL = {"vertices": _SV.tolist(), "faces": _SF.tolist(), "corners": _SC, "kind": "sigma"}
+
+
 def test_plan_picture(client):
-    r = client.post("/v1/pictures/mesh-plan", json={**BODY, "target": {"goal": "corner-fold"}, "max_steps": 1, "title": "towel"})
+    r = client.post("/v1/pictures/mesh-plan", json={**SMALL, "target": {"goal": "corner-fold"}, "max_steps": 1, "title": "towel"})
     assert r.status_code == 200 and r.headers["content-type"] == "image/svg+xml"
     svg = r.text
     for gid in ("histogram-0", "histogram-1", "corner-0-p1", "corner-1-p4", "on-wall-0"):
         assert f'id="{gid}"' in svg, gid
     assert "towel" in svg
-    png = client.post("/v1/pictures/mesh-plan?format=png", json={**BODY, "target": {"goal": "corner-fold"}, "max_steps": 1})
+    png = client.post("/v1/pictures/mesh-plan?format=png", json={**SMALL, "target": {"goal": "corner-fold"}, "max_steps": 1})
     assert png.status_code == 200 and png.content[:8] == b"\x89PNG\r\n\x1a\n"
-    long = client.post("/v1/pictures/mesh-plan", json={**BODY, "target": {"goal": "corner-fold"}, "title": "x" * 201})
+    long = client.post("/v1/pictures/mesh-plan", json={**SMALL, "target": {"goal": "corner-fold"}, "title": "x" * 201})
     assert long.status_code == 422
 
 
@@ -107,5 +111,11 @@ def test_plan_picture_is_bounded(client):
     r = client.post("/v1/pictures/mesh-plan", json={"vertices": v.tolist(), "corners": c, "target": {"goal": "corner-fold"},
                                                    "max_steps": 6})
     assert r.status_code == 413 and "a plan's picture draws at most 20,000 vertex markers" in r.json()["detail"]
-    r = client.post("/v1/pictures/mesh-plan", json={**BODY, "target": {"goal": "corner-fold"}, "title": "two\nlines"})
+    r = client.post("/v1/pictures/mesh-plan", json={**SMALL, "target": {"goal": "corner-fold"}, "title": "two\nlines"})
     assert r.status_code == 422 and "one printable line" in r.json()["detail"]
+
+
+def test_plans_refuse_meshes_too_large_to_search(client):
+    v, f, c = grid_cloth(nx=101, ny=100)
+    r = client.post("/v1/mesh/plans", json={"vertices": v.tolist(), "corners": c, "target": {"goal": "corner-fold"}})
+    assert r.status_code == 413 and "a plan scores thousands of poses of the mesh: at most 10,000 vertices" in r.json()["detail"]

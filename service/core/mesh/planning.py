@@ -57,6 +57,7 @@ __all__ = [
     "candidates",
     "search",
     "distances_to",
+    "pose_of",
 ]
 
 #: points along the convex hull through which fold lines pass
@@ -177,15 +178,31 @@ def _grasp(kind: str, corner: int, vertex: int, to: np.ndarray) -> Primitive:
     return Primitive("corner-fold", corner=corner, to=to) if kind == "corner-fold" else Primitive("pick-place", vertex=vertex, to=to)
 
 
-def _poses(xy: np.ndarray, cand: Candidates) -> tuple[np.ndarray, np.ndarray]:
-    """(poses (C, N, 2), useful (C,)): the candidates applied; a fold that moves nothing or
-    everything is not useful (the second is a flip, which has its own candidates)."""
-    poses, moved = fold_points(xy, cand.lines)
+def _poses(xy: np.ndarray, lines: np.ndarray, flip: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(poses (C, N, 2), useful (C,)): the candidates' lines applied to ``xy``; a fold that moves
+    nothing or everything is not useful (the second is a flip, which has its own candidates)."""
+    poses, moved = fold_points(xy, lines)
     useful = moved.any(axis=1) & ~moved.all(axis=1)
-    if cand.flip.any():
-        poses[cand.flip] = reflect(xy, cand.lines[cand.flip])
-        useful[cand.flip] = True
+    if flip.any():
+        poses[flip] = reflect(xy, lines[flip])
+        useful[flip] = True
     return poses, useful
+
+
+def pose_of(xy: np.ndarray, line: np.ndarray, flip: bool) -> np.ndarray:
+    """One candidate's pose: bit for bit the row :func:`_poses` scored."""
+    return reflect(xy, line[None])[0] if flip else fold_points(xy, line[None])[0][0]
+
+
+def _scored(xy: np.ndarray, cand: Candidates, score, chunk: int):
+    """(useful (C,), counts (C, K), distances (C,)) of every candidate, scoring at most ``chunk``
+    poses at a time (memory: ``chunk`` x N points)."""
+    parts = []
+    for lo in range(0, len(cand.prims), chunk):
+        poses, useful = _poses(xy, cand.lines[lo:lo + chunk], cand.flip[lo:lo + chunk])
+        counts, dist = score(poses)
+        parts.append((useful, counts, dist))
+    return tuple(np.concatenate([p[k] for p in parts]) for k in range(3))
 
 
 def distances_to(counts: np.ndarray, targets: np.ndarray) -> np.ndarray:
@@ -234,26 +251,20 @@ def _refinements(xy: np.ndarray, cand: Candidates, order: np.ndarray, useful: np
     return Candidates(prims, np.asarray(lines), np.zeros(len(prims), dtype=bool), params)
 
 
-def _expand(xy, corners, types, score, grid, hull_k):
-    """Every candidate of one step from ``xy`` with its pose and distance, refined."""
+def _expand(xy, corners, types, score, grid, hull_k, chunk):
+    """Every candidate of one step from ``xy``, refined: (candidates, useful, counts, distances)."""
     cand = candidates(xy, corners, types, hull_k, grid)
-    poses, useful = _poses(xy, cand)
-    counts, dist = score(poses)
-    found = [(cand, poses, useful, counts, dist)]
-    last = (cand, useful, dist)
+    useful, counts, dist = _scored(xy, cand, score, chunk)
     for r in range(_REFINE_ROUNDS):
-        c0, u0, d0 = last
-        order = np.argsort(np.where(u0, d0, np.inf), kind="stable")
-        ref = _refinements(xy, c0, order, u0, grid, hull_k, r)
+        order = np.argsort(np.where(useful, dist, np.inf), kind="stable")
+        ref = _refinements(xy, cand, order, useful, grid, hull_k, r)
         if ref is None:
             break
-        p1, u1 = _poses(xy, ref)
-        n1, d1 = score(p1)
-        found.append((ref, p1, u1, n1, d1))
-        merged = Candidates(c0.prims + ref.prims, np.concatenate([c0.lines, ref.lines]),
-                            np.concatenate([c0.flip, ref.flip]), c0.params + ref.params)
-        last = (merged, np.concatenate([u0, u1]), np.concatenate([d0, d1]))
-    return found
+        u1, n1, d1 = _scored(xy, ref, score, chunk)
+        cand = Candidates(cand.prims + ref.prims, np.concatenate([cand.lines, ref.lines]),
+                          np.concatenate([cand.flip, ref.flip]), cand.params + ref.params)
+        useful, counts, dist = np.concatenate([useful, u1]), np.concatenate([counts, n1]), np.concatenate([dist, d1])
+    return cand, useful, counts, dist
 
 
 def search(
@@ -268,9 +279,11 @@ def search(
     checkpoint: Callable[[], None] | None = None,
     grid: int = GRID,
     hull_k: int = HULL_POINTS,
+    chunk_points: int = 2_000_000,
 ) -> Plan:
     """The beam search of the module docstring. ``score(poses (C, N, 2))`` returns (counts (C, K),
-    distances (C,)) to the target."""
+    distances (C,)) to the target; it is called on at most ``chunk_points`` points at a time."""
+    chunk = max(1, chunk_points // max(xy0.shape[0], 1))
     best = (start_distance, [], [], [])
     frontier = [([], [], [], xy0)]
     evaluated, per_step = 0, []
@@ -282,24 +295,30 @@ def search(
         for prims, poses, dists, xy in frontier:
             if checkpoint is not None:
                 checkpoint()
-            for cand, ps, useful, counts, dist in _expand(xy, corners, types, score, grid, hull_k):
-                n_step += int(useful.sum())
-                for i in np.nonzero(useful)[0].tolist():
-                    pool.append((float(dist[i]), len(pool), counts[i].tobytes(), prims + [cand.prims[i]],
-                                 poses + [ps[i]], dists + [float(dist[i])]))
+            cand, useful, counts, dist = _expand(xy, corners, types, score, grid, hull_k, chunk)
+            n_step += int(useful.sum())
+            for i in np.nonzero(useful)[0].tolist():
+                pool.append((float(dist[i]), len(pool), counts[i].tobytes(), prims + [cand.prims[i]], poses, dists,
+                             xy, cand.lines[i], bool(cand.flip[i])))
         evaluated += n_step
         per_step.append(n_step)
         if not pool:
             break
         pool.sort(key=lambda r: (r[0], r[1]))
+
+        def node(r):
+            pose = pose_of(r[6], r[7], r[8])
+            return r[3], r[4] + [pose], r[5] + [r[0]], pose
+
         if pool[0][0] < best[0]:
-            best = (pool[0][0], pool[0][3], pool[0][4], pool[0][5])
+            prims, poses, dists, _ = node(pool[0])
+            best = (pool[0][0], prims, poses, dists)
         seen, frontier = set(), []
-        for d, _, key, prims, poses, dists in pool:
-            if key in seen:
+        for r in pool:
+            if r[2] in seen:
                 continue
-            seen.add(key)
-            frontier.append((prims, poses, dists, poses[-1]))
+            seen.add(r[2])
+            frontier.append(node(r))
             if len(frontier) >= beam:
                 break
     return Plan(best[1], best[2], best[3], start_distance, best[0] <= tolerance, evaluated, per_step)
