@@ -10,15 +10,17 @@ Idle connections must not lock out the probes: uvicorn answers every request 503
 ``limit_concurrency`` connections are open, and sockets that never send a byte count until
 their header deadline. Here ``GET /livez`` and ``/readyz`` are exempt from that limit (they are
 answered on the event loop and cost microseconds), and one client address may hold at most
-``config.max_client_connections`` connections (``Settings.max_client_connections``; beyond it a
-new connection is closed at once), so one host that keeps opening sockets cannot hold them all.
+``config.max_client_connections`` connections (``Settings.max_client_connections``): a new
+connection beyond it closes that client's oldest idle one (no request under way), or itself
+when none is idle, so one host that keeps opening sockets cannot hold them all, while a fresh
+connection (a probe from the same host) still gets in.
 """
 
 from __future__ import annotations
 
 import asyncio
 import logging
-from collections import Counter
+from collections import OrderedDict
 
 from uvicorn.protocols.http.httptools_impl import HttpToolsProtocol
 
@@ -30,6 +32,22 @@ log = logging.getLogger("clothstrata.api")
 PROBES = (b"/livez", b"/readyz")
 
 
+_evictions = {"count": 0, "logged": 0.0}
+
+
+def _note_eviction(peer: str) -> None:
+    """One log line per 10 s at most, with the count since the last (a flood is thousands)."""
+    import time
+
+    _evictions["count"] += 1
+    now = time.monotonic()
+    if now - _evictions["logged"] >= 10.0:
+        log.warning("too many connections from one client: %d closed (oldest idle first)", _evictions["count"],
+                    extra={"client": peer})
+        _evictions["count"] = 0
+        _evictions["logged"] = now
+
+
 class GuardedHttpToolsProtocol(HttpToolsProtocol):
     def __init__(self, config, server_state, app_state, _loop=None):
         super().__init__(config, server_state, app_state, _loop)
@@ -37,10 +55,10 @@ class GuardedHttpToolsProtocol(HttpToolsProtocol):
         self.max_client_connections: int = getattr(config, "max_client_connections", 0) or 0
         self._header_timer: asyncio.TimerHandle | None = None
         self._peer: str | None = None
-        # connections per client address, shared by the connections of this server
+        # client address -> its open connections, oldest first; shared by this server's connections
         if not hasattr(server_state, "clothstrata_per_client"):
-            server_state.clothstrata_per_client = Counter()
-        self._per_client: Counter = server_state.clothstrata_per_client
+            server_state.clothstrata_per_client = {}
+        self._per_client: dict[str, OrderedDict] = server_state.clothstrata_per_client
 
     def _arm(self) -> None:
         if self._header_timer is None:
@@ -60,13 +78,30 @@ class GuardedHttpToolsProtocol(HttpToolsProtocol):
         super().connection_made(transport)
         if self.max_client_connections and self.client:
             peer = self.client[0]
-            if self._per_client[peer] >= self.max_client_connections:
-                log.warning("too many connections from one client: closed", extra={"client": peer})
-                transport.abort()
-                return
-            self._per_client[peer] += 1
+            mine = self._per_client.setdefault(peer, OrderedDict())
+            if len(mine) >= self.max_client_connections:
+                oldest = next((c for c in mine if c._idle()), None)
+                _note_eviction(peer)
+                if oldest is None:
+                    transport.abort()
+                    return
+                oldest._forget()
+                oldest.transport.abort()
+            mine[self] = None
             self._peer = peer
         self._arm()
+
+    def _idle(self) -> bool:
+        return self.cycle is None or self.cycle.response_complete
+
+    def _forget(self) -> None:
+        if self._peer is not None:
+            mine = self._per_client.get(self._peer)
+            if mine is not None:
+                mine.pop(self, None)
+                if not mine:
+                    del self._per_client[self._peer]
+            self._peer = None
 
     def on_message_begin(self) -> None:
         super().on_message_begin()
@@ -86,11 +121,5 @@ class GuardedHttpToolsProtocol(HttpToolsProtocol):
 
     def connection_lost(self, exc) -> None:
         self._disarm()
-        if self._peer is not None:
-            left = self._per_client[self._peer] - 1
-            if left > 0:
-                self._per_client[self._peer] = left
-            else:
-                del self._per_client[self._peer]
-            self._peer = None
+        self._forget()
         super().connection_lost(exc)

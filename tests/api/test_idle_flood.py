@@ -87,15 +87,11 @@ def test_one_client_address_holds_at_most_its_share(serve):
     held = _idle(base, 25)
     try:
         closed = [_closed(s) for s in held]
-        assert closed.count(False) == 10 and closed.count(True) == 15
-        assert httpx.get(base + "/v1/meta", timeout=5).status_code == 200  # others still get in
+        assert closed[:15] == [True] * 15 and closed[15:] == [False] * 10  # the oldest idle ones went
+        assert httpx.get(base + "/livez", timeout=5).status_code == 200  # a fresh one from elsewhere
+        more = _idle(base, 1)  # and one more from the same address gets in, closing the oldest
+        assert not _closed(more[0]) and _closed(held[15])
+        more[0].close()
     finally:
         for s in held:
-            s.close()
-    time.sleep(0.3)
-    again = _idle(base, 10)  # closed connections free their share
-    try:
-        assert not any(_closed(s) for s in again)
-    finally:
-        for s in again:
             s.close()
