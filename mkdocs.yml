@@ -65,6 +65,7 @@ nav:
       - The distribution of a mesh file: how-to/mesh-file.md
       - A motion plan: how-to/motion-plan.md
       - Labelling a dataset: how-to/label-dataset.md
+      - Learning states from depth images: how-to/learn-states.md
   - Topics:
       - Perception: perception.md
       - Motion plans: plans.md
