@@ -45,9 +45,9 @@ def _n_points(value: str) -> int:
     try:
         n = int(value)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer from 3 to 7; got {value!r}") from None
-    if not 3 <= n <= 7:
-        raise argparse.ArgumentTypeError(f"must be from 3 to 7; got {n}")
+        raise argparse.ArgumentTypeError(f"must be an integer from 3 to 8; got {value!r}") from None
+    if not 3 <= n <= 8:
+        raise argparse.ArgumentTypeError(f"must be from 3 to 8; got {n}")
     return n
 
 
@@ -89,7 +89,7 @@ def build_parser() -> argparse.ArgumentParser:
         )
 
     b = sub.add_parser("build", help="compute, verify and write the store")
-    b.add_argument("--n-max", type=_n_points, default=6, metavar="N", help="largest n, 3..7 (default 6; 7 takes minutes and is stored compactly)")
+    b.add_argument("--n-max", type=_n_points, default=6, metavar="N", help="largest n, 3..8 (default 6; 7 takes minutes and is stored compactly; 8 is stored by its S_n orbits)")
     b.add_argument(
         "--adjacency",
         choices=("exact", "paper"),
@@ -161,7 +161,8 @@ def format_tables(info: dict) -> str:
     for n in sorted(ours2, key=int):
         o, p = ours2[n], paper2.get(n)
         if p is None:
-            lines.append(f"{n:>2}  {o['sn']:>11}  {o['sigma']:>13}  (no paper value)")
+            sigma = "-" if o.get("sigma") is None else o["sigma"]
+            lines.append(f"{n:>2}  {o['sn']:>11}  {sigma:>13}  (no paper value)")
             continue
         same = o["sn"] == p["sn"] and o["sigma"] == p["sigma"]
         lines.append(
@@ -169,6 +170,15 @@ def format_tables(info: dict) -> str:
             f"{str(o['sigma']) + ' / ' + str(p['sigma']):>13}  {'match' if same else 'differs'}"
         )
     lines += ["", "(ours / paper's)"]
+    for n, c in sorted(info.get("orbit_counts", {}).items(), key=lambda kv: int(kv[0])):
+        same = "agrees" if c["strata"] == c["strata_by_extension"] else "DIFFERS"
+        lines += [
+            "",
+            f"n = {n} by its S_n orbits: {c['orbits']} orbits; strata {c['strata']} (sum of {n}!/|stabiliser|), "
+            f"{c['strata_by_extension']} by extending n = {int(n) - 1} ({same}); adjacencies {c['adjacencies']} "
+            f"(from {c['flips']} certified flips of the representatives; {c['refuted_flips']} refuted)",
+            "strata by degree: " + ", ".join(f"{d}: {k}" for d, k in sorted(c["degree_counts"].items(), key=lambda kv: int(kv[0]))),
+        ]
     missed = {n: v for n, v in info.get("paper_missed", {}).items() if v.get("count")}
     if missed:
         lines.append(
@@ -281,6 +291,8 @@ def _cmd_export(args) -> int:
     from service.store.read import open_store
 
     with open_store(args.database_url) as store:
+        if args.n in store.orbit_n_values():
+            raise _RunError(f"n={args.n} is held by its S_n orbits in this store: there is no per-stratum export of it")
         if args.n not in store.n_values():
             raise _RunError(f"n={args.n} is not in this store (n = {store.n_values()}); rebuild with --n-max {args.n}")
         s = store.load(args.n)

@@ -11,11 +11,12 @@ import numpy as np
 
 from ..core.geometry.chirotope import find_violation
 from ..core.errors import ClothstrataError, InvalidInput, NotRealisable, PayloadTooLarge
-from ..core.graph.atlas import Atlas, NotAStratum, link_sub_atlases
+from ..core.graph.atlas import Atlas, NotAStratum, internal_mask, link_sub_atlases
+from ..core.graph.orbitgraph import OrbitGraph
 from ..core.strata.model import KIND_DESCRIPTIONS, Stratification
 from ..core.geometry.signs import encode, from_string, n_from_length, triples
 
-__all__ = ["ServiceBase", "Limits", "NotStored", "PayloadTooLarge", "describe_kind", "DEGENERATE_LISTED", "listed_triples"]
+__all__ = ["ServiceBase", "Limits", "NotStored", "PayloadTooLarge", "describe_kind", "DEGENERATE_LISTED", "listed_triples", "ORBIT_N_MAX"]
 
 #: an answer lists at most this many degenerate triples per configuration or frame (each is a
 #: ``0`` in its ``signs`` anyway; ``degenerate_count`` counts them all): with the sign budget
@@ -26,6 +27,9 @@ DEGENERATE_LISTED = 32
 def listed_triples(mask, tri) -> list[list[int]]:
     """The first :data:`DEGENERATE_LISTED` triples (1-based) where ``mask`` is true."""
     return [[a + 1 for a in tri[t]] for t in np.flatnonzero(mask)[:DEGENERATE_LISTED].tolist()]
+
+#: the largest n a store can hold (n = 8 by its S_n orbits)
+ORBIT_N_MAX = 8
 
 
 class NotStored(ClothstrataError, LookupError):
@@ -66,6 +70,7 @@ class ServiceBase:
         strata: Mapping[int, Stratification],
         build_info: Mapping[str, Any] | None = None,
         limits: Limits | None = None,
+        orbit_strata: Mapping[int, Any] | None = None,
     ):
         if not strata:
             raise InvalidInput("a service needs at least one stratification")
@@ -73,6 +78,8 @@ class ServiceBase:
         link_sub_atlases(self.atlases)  # the n = 7 shortest-path bound from n = 6
         self.build_info = dict(build_info or {})
         self.limits = limits or Limits()
+        #: the n held by their S_n orbits (n = 8), answered by relabelling
+        self.orbit_graphs = {int(n): OrbitGraph(o) for n, o in sorted((orbit_strata or {}).items())}
 
     @classmethod
     def from_store(cls, url_or_path=None, limits: Limits | None = None) -> "ServiceBase":
@@ -83,10 +90,12 @@ class ServiceBase:
         try:
             reader.check()  # schema version, row counts, content sha256
             strata = {n: reader.load(n) for n in reader.n_values()}
+            # witnesses, walls, relabellings and counts re-checked exactly; the build re-derived the orbits
+            orbit_strata = {n: reader.load_orbits(n, complete=False) for n in reader.orbit_n_values()}
             info = reader.build_info()
         finally:
             reader.close()
-        return cls(strata, info, limits)
+        return cls(strata, info, limits, orbit_strata)
 
     @property
     def n_values(self) -> list[int]:
@@ -106,9 +115,37 @@ class ServiceBase:
         """What the store holds, and for an ``n`` it could hold, how to build it."""
         ns = self.n_values
         held = f"n = {ns[0]}..{ns[-1]}" if ns == list(range(ns[0], ns[-1] + 1)) else "n in {" + ", ".join(map(str, ns)) + "}"
-        if n is not None and ns[-1] < n <= 7:
+        if self.orbit_graphs:
+            held += ", and by its S_n orbits " + ", ".join(f"n = {k}" for k in self.orbit_graphs)
+        if n is not None and max([*ns, *self.orbit_graphs]) < n <= ORBIT_N_MAX:
             held += f" (build n = {n} with `clothstrata build --n-max {n}`)"
         return held
+
+    def orbit_graph(self, n: int) -> OrbitGraph:
+        """The n held by its orbits; NotStored (HTTP 404) saying how to build it otherwise."""
+        try:
+            return self.orbit_graphs[n]
+        except KeyError:
+            raise NotStored(f"no stored stratification for n={n}; the store holds {self._held(n)}") from None
+
+    def _orbit_stratum_body(self, graph, code: int) -> dict:
+        st = graph.stratum(code)
+        n = graph.n
+        return {
+            "n": n,
+            "signs": self._signs(code, n),
+            "minus_count": int(code).bit_count(),
+            "degree": st["degree"],
+            "internal": bool(internal_mask(np.asarray([code], dtype=np.int64), n)[0]),
+            "witness": st["witness"].tolist(),
+            "states": {"sn": self._signs(st["label"], n)},
+            "orbit": {
+                "label": self._signs(st["label"], n),
+                "relabelling": [x + 1 for x in st["perm"]],
+                "stabiliser_order": st["stabiliser"],
+                "size": st["orbit_size"],
+            },
+        }
 
     @staticmethod
     def _signs(code: int, n: int) -> str:

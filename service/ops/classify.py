@@ -146,6 +146,18 @@ class ClassifyOps(ServiceBase):
             out["valid"] = find_violation(s) is None if n <= 12 else None
         else:
             out["valid"] = True  # a realised uniform vector: checked below against the store
+        if n in self.orbit_graphs:  # held by its S_n orbits: the stratum by relabelling
+            out["stored"] = True
+            if degenerate.any():
+                out["note"] = (f"{len(out['degenerate'])} triple(s) lie on a wall; n={n} is held by its S_n orbits, "
+                               "which do not list the strata consistent with a degenerate configuration")
+                return out
+            code = encode(s)
+            out["stratum"] = self._orbit_stratum_body(self.orbit_graphs[n], code)
+            out["consistent"], out["consistent_count"] = [out["signs"]], 1
+            out["states"] = out["stratum"]["states"]
+            out["possible"] = {"strata": 1, "sn": 1}
+            return out
         if n not in self.atlases:
             if n <= MAX_CODE_N and not degenerate.any():
                 out["states"] = {"sn": to_string(sn_label(s))}

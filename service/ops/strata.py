@@ -1,20 +1,57 @@
-"""Strata by their signs: the stratum and its neighbours."""
+"""Strata by their signs: the stratum and its neighbours (n = 8 through its orbit)."""
 
 from __future__ import annotations
 
+import numpy as np
+
+from ..core.geometry.chirotope import find_violation
+from ..core.errors import NotRealisable
+from ..core.graph.atlas import alignment
+from ..core.geometry.signs import encode, from_string, n_from_length
 from .base import ServiceBase
 
 __all__ = ["StrataOps"]
 
 
 class StrataOps(ServiceBase):
+    def _orbit_lookup(self, signs: str):
+        """(graph, code) when the signs are of an n held by its orbits, else None."""
+        s = from_string(signs)
+        n = n_from_length(s.size)
+        if n not in self.orbit_graphs:
+            return None
+        violation = find_violation(s)
+        if violation is not None:
+            raise NotRealisable(f"{signs} is no configuration of {n} points: {violation.message}",
+                                violation.subset, violation.relation)
+        return self.orbit_graphs[n], encode(s)
+
     def stratum(self, signs: str) -> dict:
-        """The stratum with these signs: witness, degree, state labels."""
+        """The stratum with these signs: witness, degree, state labels (n = 8: its S_n orbit,
+        the relabelling to the orbit's lowest member and the stabiliser's order)."""
+        found = self._orbit_lookup(signs)
+        if found is not None:
+            return self._orbit_stratum_body(*found)
         atlas, index = self.lookup(signs)
         return self._stratum_body(atlas, index)
 
     def neighbors(self, signs: str) -> dict:
         """Every adjacent stratum with the crossed triple, its alignment and the wall witness."""
+        found = self._orbit_lookup(signs)
+        if found is not None:
+            graph, code = found
+            return {
+                "signs": self._signs(code, graph.n),
+                "neighbors": [
+                    {
+                        "signs": self._signs(nb["code"], graph.n),
+                        "triple": nb["triple"],
+                        "alignment": alignment(tuple(x - 1 for x in nb["triple"]), nb["middle"] - 1),
+                        "witness": np.asarray(nb["wall"]).tolist(),
+                    }
+                    for nb in sorted(graph.neighbours(code), key=lambda x: x["code"])
+                ],
+            }
         atlas, index = self.lookup(signs)
         return {
             "signs": self._signs(atlas.codes[index], atlas.n),

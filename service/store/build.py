@@ -39,7 +39,7 @@ import service
 from service.core.strata.model import Stratification
 
 from . import models as m
-from .content import ContentHasher, canonical, content_rows, counts_of, jsonable, tables_from_counts
+from .content import ContentHasher, canonical, content_rows, counts_of, jsonable, orbit_counts_of, tables_from_counts
 from .errors import BuildError, StoreError, StoreUnavailable
 from .locking import build_lock
 from .missed import MissedFiles
@@ -54,10 +54,14 @@ __all__ = [
     "Progress",
     "build_store",
     "compute_stratifications",
+    "compute_orbit_stratifications",
+    "FLAT_N_MAX",
     "write_store",
 ]
 
-N_MIN, N_MAX = 3, 7
+N_MIN, N_MAX = 3, 8
+#: the largest n stored stratum by stratum (7: compactly); beyond it, by S_n orbits
+FLAT_N_MAX = 7
 #: the paper's adjacency test (mode "paper") stops at n = 6, as the paper does
 PAPER_N_MAX = 6
 MODES = ("exact", "paper")
@@ -105,7 +109,7 @@ def compute_stratifications(
     progress = progress or _noop
     strats: dict[int, Stratification] = {}
     timings: dict[str, float] = {}
-    for n in range(N_MIN, int(n_max) + 1):
+    for n in range(N_MIN, min(int(n_max), FLAT_N_MAX) + 1):
         t0 = time.perf_counter()
         # build_stratification ends with verify_stratification (exact): the one in-memory check
         s = build_stratification(n, mode=mode, progress=lambda st, d, t, n=n: progress(f"n={n} {st}", d, t))
@@ -114,6 +118,20 @@ def compute_stratifications(
         timings[f"build_n{n}"] = round(time.perf_counter() - t0, 4)
         timings[f"verify_n{n}"] = round(float(s.timings.get("verify", 0.0)), 4)  # inside build_n
     return strats, timings
+
+
+def compute_orbit_stratifications(n_max: int = 8, progress: Progress | None = None) -> tuple[dict, dict[str, float]]:
+    """The n beyond ``FLAT_N_MAX`` up to n_max, each held by its S_n orbits and verified
+    (``service.core.orbitstratify``): ``({n: OrbitStratification}, {"build_n<n>": s})``."""
+    from service.core.orbitstratify import build_orbit_stratification
+
+    progress = progress or _noop
+    out, timings = {}, {}
+    for n in range(FLAT_N_MAX + 1, int(n_max) + 1):
+        t0 = time.perf_counter()
+        out[n] = build_orbit_stratification(n, progress=lambda st, d, t, n=n: progress(f"n={n} {st}", d, t))
+        timings[f"build_n{n}"] = round(time.perf_counter() - t0, 4)
+    return out, timings
 
 
 def build_store(
@@ -140,12 +158,15 @@ def build_store(
     with build_lock(url, _missed_dir(url, missed_dir), wait=wait, notify=notify):
         t0 = time.perf_counter()
         strats, timings = compute_stratifications(n_max, mode, progress)
+        orbit_strats, more = compute_orbit_stratifications(n_max, progress)
+        timings.update(more)
         timings["compute"] = round(time.perf_counter() - t0, 4)
         # every witness was just verified by build_stratification: no second check before the
         # write (the written file is still re-verified from disk)
         info = _write_store(
             url, strats, mode=mode, timings=timings, progress=progress, missed_dir=missed_dir, notify=notify,
             checked=True,
+            orbit_strats=orbit_strats,
         )
     info["timings"]["total"] = round(time.perf_counter() - t0, 4)  # reported, not stored
     return info
@@ -254,7 +275,7 @@ def _inserter(conn: Connection, table: str, cols: tuple[str, ...]):
 
 
 def _write_content(
-    conn: Connection, strats: dict[int, Stratification], progress: Progress, total: int
+    conn: Connection, strats: dict[int, Stratification], progress: Progress, total: int, orbit_strats=None
 ) -> str:
     """Insert every content row; returns the content sha256 of exactly these rows."""
     inserters = {t: _inserter(conn, t, cols) for t, cols, _ in m.CONTENT_TABLES}
@@ -262,7 +283,7 @@ def _write_content(
     done = 0
     progress("write", 0, total)
     spent = {"rows": 0.0, "insert": 0.0, "hash": 0.0}  # where the write's time goes (build_info)
-    rows = iter(content_rows(strats))
+    rows = iter(content_rows(strats, orbit_strats))
     while True:
         t0 = time.perf_counter()
         item = next(rows, None)
@@ -312,8 +333,11 @@ def write_store(
     missed_dir: str | os.PathLike | None = None,
     wait: bool = True,
     notify: Notify | None = None,
+    orbit_strats: dict | None = None,
 ) -> dict:
     """Write Stratifications (one per n, same mode) to the store and verify what was written.
+
+    ``orbit_strats``: {n: OrbitStratification} for n above those of ``strats``, stored by orbits.
 
     Every witness is re-checked (:func:`check_witnesses`) before anything is written, and
     again from the written database. Returns the build_info dict (see :func:`build_store`).
@@ -324,11 +348,12 @@ def write_store(
         _preflight(url)
     with build_lock(url, _missed_dir(url, missed_dir), wait=wait, notify=notify):
         return _write_store(
-            url, strats, mode=mode, timings=timings, progress=progress, missed_dir=missed_dir, notify=notify
+            url, strats, mode=mode, timings=timings, progress=progress, missed_dir=missed_dir, notify=notify,
+            orbit_strats=orbit_strats,
         )
 
 
-def _write_store(url, strats, *, mode, timings, progress, missed_dir, notify, checked: bool = False) -> dict:
+def _write_store(url, strats, *, mode, timings, progress, missed_dir, notify, checked: bool = False, orbit_strats=None) -> dict:
     """``checked``: the caller verified every witness of ``strats`` just now (build_store)."""
     t_start = time.perf_counter()
     progress = progress or _noop
@@ -346,19 +371,27 @@ def _write_store(url, strats, *, mode, timings, progress, missed_dir, notify, ch
     t_checked = time.perf_counter()
     target = sqlite_path(url)
 
+    orbit_strats = dict(orbit_strats or {})
+    if orbit_strats and min(orbit_strats) <= max(strats):
+        raise StoreError("an n held by its orbits must lie above every n stored stratum by stratum")
     counts = counts_of(strats)
-    table1, table2 = tables_from_counts(counts)
+    orbit_counts = orbit_counts_of(orbit_strats)
+    table1, table2 = tables_from_counts({**counts, **orbit_counts})
     paper1, paper2 = _paper_tables()
     missed = {str(n): s.extra.get("paper_missed") for n, s in strats.items()}
     info = {
         "schema_version": m.SCHEMA_VERSION,
         "code_version": service.__version__,
         "code_commit": _code_commit(),
-        "parameters": {"n_max": max(strats), "n_values": sorted(strats), "mode": mode},
+        "parameters": {
+            "n_max": max([*strats, *orbit_strats]), "n_values": sorted(strats), "mode": mode,
+            "orbit_n_values": sorted(orbit_strats),
+        },
         "counts": counts,
+        "orbit_counts": orbit_counts,
         "timings": {
             **(timings or {}),
-            "core": {str(n): s.timings for n, s in strats.items()},
+            "core": {str(n): s.timings for n, s in {**strats, **orbit_strats}.items()},
         },
         "built_at": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "paper_table1": paper1,
@@ -375,7 +408,7 @@ def _write_store(url, strats, *, mode, timings, progress, missed_dir, notify, ch
             if v is not None
         },
     }
-    total = _total_rows(counts)
+    total = _total_rows(counts) + _total_rows(orbit_counts)
     info["timings"]["write_check_witnesses"] = round(t_checked - t_start, 4)
     info["timings"]["write_prepare"] = round(time.perf_counter() - t_checked, 4)
     files = MissedFiles(_missed_dir(url, missed_dir), missed)
@@ -387,9 +420,9 @@ def _write_store(url, strats, *, mode, timings, progress, missed_dir, notify, ch
             f"({sum(size for _, size in removed) / 1e6:.1f} MB): {', '.join(p.name for p, _ in removed)}"
         )
     if target is not None:
-        info = _write_sqlite(target, strats, info, progress, total, t_start, files)
+        info = _write_sqlite(target, strats, info, progress, total, t_start, files, orbit_strats)
     else:
-        info = _write_server(url, strats, info, progress, total, t_start, files)
+        info = _write_server(url, strats, info, progress, total, t_start, files, orbit_strats)
     info["database_url"] = display_url(url)
     info["paper_missed_files"] = files.written
     return info
@@ -408,7 +441,7 @@ def _finish_info(info: dict, sha: str, t_write: float, t_start: float) -> dict:
     return info
 
 
-def _verify_written(url: str, strats: dict[int, Stratification], info: dict, progress: Progress) -> float:
+def _verify_written(url: str, strats: dict[int, Stratification], info: dict, progress: Progress, orbit_strats=None) -> float:
     """Re-open what was written read-only and compare everything with what was built."""
     from .read import open_store
 
@@ -427,6 +460,13 @@ def _verify_written(url: str, strats: dict[int, Stratification], info: dict, pro
             if diff is not None:
                 raise BuildError(f"n={n}: the stored {diff} differ from what was built")
         progress("verify store", len(ns), len(ns))
+        for n, built in sorted((orbit_strats or {}).items()):
+            progress(f"verify store n={n}", 0, 1)
+            loaded = reader.load_orbits(n)  # re-verified exactly from the stored bytes
+            for name, a in built.arrays():
+                if not np.array_equal(a, np.asarray(getattr(loaded, name))):
+                    raise BuildError(f"n={n}: the stored orbit array {name} differs from what was built")
+            progress(f"verify store n={n}", 1, 1)
     finally:
         reader.close()
     return time.perf_counter() - t0
@@ -444,7 +484,8 @@ def _fsync(path: Path, directory: bool = False) -> None:
 
 
 def _write_sqlite(
-    target: Path, strats, info: dict, progress: Progress, total: int, t_start: float, files: MissedFiles
+    target: Path, strats, info: dict, progress: Progress, total: int, t_start: float, files: MissedFiles,
+    orbit_strats=None,
 ) -> dict:
     target = target.absolute()
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -458,12 +499,12 @@ def _write_sqlite(
         t0 = time.perf_counter()
         with engine.begin() as conn:
             upgrade_head(conn)
-            sha = _write_content(conn, strats, progress, total)
+            sha = _write_content(conn, strats, progress, total, orbit_strats)
             info = _finish_info(info, sha, time.perf_counter() - t0, t_start)
             _write_info(conn, info)
         engine.dispose()
         engine = None
-        t_verify = _verify_written("sqlite:///" + tmp.as_posix(), strats, info, progress)
+        t_verify = _verify_written("sqlite:///" + tmp.as_posix(), strats, info, progress, orbit_strats)
         info["timings"]["verify_store"] = round(t_verify, 4)  # reported, not stored
         _fsync(tmp)
         files.prepare()  # in full before the rename: a full disk fails the build here
@@ -481,7 +522,8 @@ def _write_sqlite(
 
 
 def _write_server(
-    url: str, strats, info: dict, progress: Progress, total: int, t_start: float, files: MissedFiles
+    url: str, strats, info: dict, progress: Progress, total: int, t_start: float, files: MissedFiles,
+    orbit_strats=None,
 ) -> dict:
     try:
         engine = create_engine(url)
@@ -500,7 +542,7 @@ def _write_server(
                 upgrade_head(conn)
                 for t in reversed(m.metadata.sorted_tables):  # replace a previous build
                     conn.execute(delete(t))
-                sha = _write_content(conn, strats, progress, total)
+                sha = _write_content(conn, strats, progress, total, orbit_strats)
                 info = _finish_info(info, sha, time.perf_counter() - t0, t_start)
                 _write_info(conn, info)
                 files.prepare()  # in full before the commit
@@ -508,7 +550,7 @@ def _write_server(
             files.discard()
             raise
         try:
-            t_verify = _verify_written(url, strats, info, progress)
+            t_verify = _verify_written(url, strats, info, progress, orbit_strats)
         except BaseException:
             files.discard()
             with engine.begin() as conn:  # what was written is wrong: mark it not ready

@@ -38,7 +38,12 @@ __all__ = [
     "compact_arrays",
     "ARRAY_DTYPES",
     "state_adjacency_array",
+    "orbit_counts_of",
+    "ORBIT_PREFIX",
 ]
+
+#: the ``arrays`` rows of an n stored by its orbits are named ``orbit:<name>``
+ORBIT_PREFIX = "orbit:"
 
 #: the arrays of a compact stratification, in canonical order, with their stored dtypes; then
 #: one ``state:<kind>`` array (int64 label codes) per state kind, then one
@@ -190,10 +195,14 @@ def _pair_counts(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return keys // base, keys % base, counts
 
 
-def content_rows(strats: dict[int, Stratification]) -> Iterator[tuple[str, list[tuple]]]:
+def content_rows(strats: dict[int, Stratification], orbit_strats: dict | None = None) -> Iterator[tuple[str, list[tuple]]]:
     """(table name, chunk of row tuples in ``CONTENT_TABLES`` column order) for every content
-    table, in canonical (primary key) order: the order the content sha256 is computed in."""
+    table, in canonical (primary key) order: the order the content sha256 is computed in.
+
+    ``orbit_strats`` ({n: :class:`~service.core.orbitstratify.OrbitStratification`}, n above
+    every n of ``strats``) are stored as ``arrays`` rows named ``orbit:<name>`` only."""
     strats = {n: canonical(strats[n]) for n in sorted(strats)}
+    orbit_strats = dict(sorted((orbit_strats or {}).items()))
     ids = _state_ids(strats)
 
     def strata_rows():
@@ -278,6 +287,9 @@ def content_rows(strats: dict[int, Stratification]) -> Iterator[tuple[str, list[
             if is_compact(s):
                 for i, (name, a) in enumerate(compact_arrays(s)):
                     yield n, i, name, a.dtype.str, ",".join(map(str, a.shape)), a.tobytes()
+        for n, o in orbit_strats.items():
+            for i, (name, a) in enumerate(o.arrays()):
+                yield n, i, f"{ORBIT_PREFIX}{name}", a.dtype.str, ",".join(map(str, a.shape)), a.tobytes()
 
     gens = {
         "orbit_witnesses": orbit_rows,
@@ -353,6 +365,27 @@ def counts_of(strats: dict[int, Stratification]) -> dict[str, dict]:
             "states": {k: int(np.unique(s.states[k]).shape[0]) for k in kinds},
             "state_members": s.n_strata * len(kinds),
             "state_adjacencies": int(n_state_adj),
+        }
+    return out
+
+
+def orbit_counts_of(orbit_strats: dict) -> dict[str, dict]:
+    """build_info's ``orbit_counts``: per n stored by its orbits, the counts printed by
+    ``clothstrata tables`` and the rows written."""
+    out = {}
+    for n, o in sorted(orbit_strats.items()):
+        out[str(n)] = {
+            "layout": "orbits",
+            "rows": {"arrays": len(o.arrays())},
+            "orbits": o.n_orbits,
+            "strata": o.n_strata,
+            "strata_by_extension": int(o.count_by_extension),
+            "adjacencies": o.n_adjacencies,
+            "degree_set": o.degree_set(),
+            "degree_counts": {str(d): c for d, c in o.degree_counts().items()},
+            "flips": int(len(o.flip_orbit)),
+            "refuted_flips": int(o.refuted),
+            "states": {"sn": o.n_orbits},
         }
     return out
 

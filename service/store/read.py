@@ -142,7 +142,7 @@ class StoreReader(CompactReads):
         if self.engine.dialect.name == "sqlite":
             self._quick_check(where)
         expected = {}
-        for n, c in info["counts"].items():
+        for n, c in {**info["counts"], **info.get("orbit_counts", {})}.items():
             rows = c.get("rows") or {  # stores written before the compact layout
                 "strata": c["strata"],
                 "adjacencies": c["adjacencies"],
@@ -240,6 +240,34 @@ class StoreReader(CompactReads):
     def n_values(self) -> list[int]:
         """The n stored, ascending."""
         return [int(n) for n in self._info["parameters"]["n_values"]]
+
+    def orbit_n_values(self) -> list[int]:
+        """The n stored by their S_n orbits (n = 8 with ``clothstrata build --n-max 8``)."""
+        return [int(n) for n in self._info["parameters"].get("orbit_n_values", [])]
+
+    def load_orbits(self, n: int, complete: bool = True):
+        """The :class:`~service.core.orbitstratify.OrbitStratification` of n, re-verified exactly
+        (every witness, wall, relabelling and both counts; with ``complete`` also the orbit list
+        re-derived from n - 1) the first time it is loaded."""
+        from service.core.errors import WitnessError
+        from service.core.orbitstratify import OrbitStratification, verify_orbit_stratification
+
+        from .content import ORBIT_PREFIX
+
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or int(n) not in self.orbit_n_values():
+            raise KeyError(f"n={n!r} is not stored by its orbits in this store (build it with `clothstrata build --n-max 8`)")
+        n = int(n)
+        cache = self.__dict__.setdefault("_orbit_strats", {})
+        if n not in cache:
+            arrays = {k[len(ORBIT_PREFIX):]: v for k, v in self._compact_arrays(n).items() if k.startswith(ORBIT_PREFIX)}
+            c = self._info["orbit_counts"][str(n)]
+            try:
+                o = OrbitStratification.from_arrays(n, arrays, c["strata_by_extension"], c.get("refuted_flips", 0))
+                verify_orbit_stratification(o, complete=complete)
+            except (ValueError, WitnessError) as exc:
+                raise StoreUnavailable(f"the orbit arrays of n={n} do not verify ({exc})", "incomplete") from None
+            cache[n] = o
+        return cache[n]
 
     def _require(self, n: int) -> int:
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or int(n) not in self.n_values():

@@ -11,6 +11,7 @@ from ..deps import ServiceDep
 from ..examples import SIGNS
 from ..problems import ProblemError, responses
 from ..schemas import Neighbors, Stratum
+from ..schemas.strata import OrbitStratum
 from ..schemas.common import SIGNS_PATTERN
 from . import reply
 
@@ -38,7 +39,7 @@ def _lookup(call, signs: str):
 
 @router.get(
     "/{signs}",
-    response_model=Stratum,
+    response_model=OrbitStratum | Stratum,
     summary="A stratum by its sign vector",
     description=(
         "The stratum with these signs: its integer witness configuration (re-checkable with exact "
@@ -46,7 +47,10 @@ def _lookup(call, signs: str):
         "internal, and the label of its state of every kind.\n\n"
         "A malformed string (other characters, or a length that is no C(n,3)) is 422; a well-formed "
         "vector that no configuration has is 404 naming the 4 or 5 points (`subset`) that make it "
-        "impossible; an n the store does not hold is 404."
+        "impossible; an n the store does not hold is 404.\n\n"
+        "n = 8 (a store built with `clothstrata build --n-max 8`) is held by its S_n orbits: the "
+        "answer adds `orbit` (its lowest member, the relabelling to it, the stabiliser's order and "
+        "the orbit's size); the witness is the orbit's, relabelled; `states` has the S_n-state."
     ),
     responses=responses(
         404, 422, 503,
@@ -57,7 +61,8 @@ def _lookup(call, signs: str):
     ),
 )
 def get_stratum(svc: ServiceDep, signs: SignsPath):
-    return reply(Stratum, _lookup(svc.stratum, signs))
+    body = _lookup(svc.stratum, signs)
+    return reply(OrbitStratum if "orbit" in body else Stratum, body)
 
 
 @router.get(

@@ -8,7 +8,7 @@ from typing import Annotated, Any
 from pydantic import BaseModel, BeforeValidator, Field, model_validator
 
 from .common import CLASSIFY_SIGNS_PATTERN, InPlane, exactly_one_of, KindOut, Row, SignsOut, StatesMap, Strict, StrictInt, Tolerance, check_rows
-from .strata import Stratum
+from .strata import OrbitStratum, Stratum
 
 __all__ = ["Noise", "ClassifyRequest", "ClassifyResult", "ClassifyBatch", "Probabilities", "StratumP", "StateP"]
 
@@ -116,7 +116,7 @@ class ClassifyResult(BaseModel):
     )
     degenerate_count: int = Field(default=0, description="how many triples are degenerate (`degenerate` lists the first 32)")
     stored: bool = Field(description="whether the store holds strata of this n")
-    stratum: Stratum | None = Field(description="the stratum, when no triple is degenerate and n is stored")
+    stratum: OrbitStratum | Stratum | None = Field(description="the stratum, when no triple is degenerate and n is stored (n = 8: with its orbit)")
     consistent: list[SignsOut] = Field(description="stored strata agreeing with every non-degenerate sign (capped)")
     consistent_count: int
     states: StatesMap = Field(description="kind -> state label, where every consistent stratum agrees")

@@ -6,7 +6,18 @@ from pydantic import BaseModel, Field
 
 from .common import SignsOut, StatesMap
 
-__all__ = ["Stratum", "NeighborItem", "Neighbors"]
+__all__ = ["Stratum", "OrbitStratum", "OrbitInfo", "NeighborItem", "Neighbors"]
+
+
+class OrbitInfo(BaseModel):
+    """Where a stratum of an n held by its S_n orbits (n = 8) sits in its orbit."""
+
+    label: SignsOut = Field(description="the orbit's lowest member (its S_n-state label)")
+    relabelling: list[int] = Field(
+        description="g (1-based): the configuration points[g] has the label's signs"
+    )
+    stabiliser_order: int = Field(description="relabellings that fix the label")
+    size: int = Field(description="strata in the orbit: n! / stabiliser_order")
 
 
 class Stratum(BaseModel):
@@ -17,6 +28,12 @@ class Stratum(BaseModel):
     internal: bool = Field(description="some point lies inside the triangle of three others")
     witness: list[list[int]] = Field(description="an integer configuration realising exactly these signs")
     states: StatesMap = Field(description="kind -> label of the state containing the stratum")
+
+
+class OrbitStratum(Stratum):
+    """A stratum of an n held by its S_n orbits (n = 8): ``states`` has the S_n-state only."""
+
+    orbit: OrbitInfo = Field(description="the stratum's S_n orbit and the relabelling to its lowest member")
 
 
 class NeighborItem(BaseModel):
