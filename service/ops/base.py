@@ -28,6 +28,7 @@ def listed_triples(mask, tri) -> list[list[int]]:
     """The first :data:`DEGENERATE_LISTED` triples (1-based) where ``mask`` is true."""
     return [[a + 1 for a in tri[t]] for t in np.flatnonzero(mask)[:DEGENERATE_LISTED].tolist()]
 
+
 #: the largest n a store can hold (n = 8 by its S_n orbits)
 ORBIT_N_MAX = 8
 
