@@ -303,7 +303,7 @@ def latency(svc, rng, count: int, before_ref: str | None = None) -> None:
             ops[row](*q[n][row][0])
     print(f"first calls (caches: state indices, the n = 7 cyclic quotient graph): {time.perf_counter() - t0:.2f} s")
     print(f"{'':<22} {'n = 6':>8} {'n = 7':>8} {'n7/n6':>7}   (ms per query, n = 6 and n = 7 interleaved; target <= 2x)"
-          "   mean length n = 6, n = 7; table walks per n = 7 query")
+          "   mean length n = 6, n = 7; table walks per n = 7 query; n7/n6 per crossing answered")
     for row in ROWS[:4] + tuple(r for r in q[6] if r not in ROWS) + ROWS[4:]:
         f = ops.get(row, svc.shortest)
         if row not in ROWS:
@@ -312,7 +312,8 @@ def latency(svc, rng, count: int, before_ref: str | None = None) -> None:
         extra = ""
         if f == svc.shortest:  # an untimed pass: path lengths, and the walks of the table
             (l6, _), (l7, walks) = (_lengths_and_walks(svc, f, q[n][row]) for n in (6, 7))
-            extra = f"   {l6:5.1f} {l7:5.1f}  {walks:4.2f}"
+            per = (t7 / t6) / (l7 / l6) if l6 > 0 and l7 > 0 else float("nan")
+            extra = f"   {l6:5.1f} {l7:5.1f}  {walks:4.2f}   {per:5.2f}x"
         print(f"{row:<22} {t6:8.3f} {t7:8.3f} {t7 / t6:6.2f}x{extra}")
     table_against_search(svc, q[7])
     if not before_ref:

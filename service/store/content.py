@@ -338,13 +338,16 @@ def counts_of(strats: dict[int, Stratification]) -> dict[str, dict]:
     for n, s in sorted(strats.items()):
         kinds = kinds_of(s)
         n_state_adj = 0
+        per_kind = {}
         for kind in kinds:
             # state numbers, not label codes: codes of n = 7 overflow the pair key
-            lab = np.unique(np.asarray(s.states[kind], dtype=np.int64), return_inverse=True)[1].reshape(-1)
+            labels, lab = np.unique(np.asarray(s.states[kind], dtype=np.int64), return_inverse=True)
+            per_kind[kind] = int(labels.shape[0])
+            lab = lab.reshape(-1)
             if s.n_edges:
                 pa, pb = lab[s.edge_a], lab[s.edge_b]
                 n_state_adj += _pair_counts(np.minimum(pa, pb), np.maximum(pa, pb))[2].shape[0]
-        n_states = sum(int(np.unique(s.states[k]).shape[0]) for k in kinds)
+        n_states = sum(per_kind.values())
         compact = is_compact(s)
         rows = {
             "strata": 0 if compact else s.n_strata,
@@ -362,7 +365,7 @@ def counts_of(strats: dict[int, Stratification]) -> dict[str, dict]:
             "strata": s.n_strata,
             "adjacencies": s.n_edges,
             "degree_set": s.degree_set(),
-            "states": {k: int(np.unique(s.states[k]).shape[0]) for k in kinds},
+            "states": per_kind,
             "state_members": s.n_strata * len(kinds),
             "state_adjacencies": int(n_state_adj),
         }
