@@ -10,8 +10,9 @@
    mesh, a named goal), with the batch kernel against the same search scoring each candidate
    pose one at a time through the one-pose path (``vertex_signs`` + ``bin_zones``); both must
    find plans at the same distance.
-3. When ../shared/meshes is there: the ideal primitives against its simulated poses (corner
-   folds at 20 % and 40 % of the diagonal, the half fold), as distances between count vectors.
+3. The ideal primitives against simulated poses (examples/meshes, and ../shared/meshes when it
+   is there): corner folds at 20 % and 40 % of the diagonal, the half and diagonal folds, as
+   distances between count vectors.
 4. With the ``[sim]`` extra: one ``mujoco`` corner fold of the same cloth, against the ideal one
    and ../shared/meshes.
 
@@ -35,6 +36,7 @@ from service.ops import Service
 from service.store.build import compute_stratifications
 
 SHARED = common.ROOT.parent / "shared" / "meshes"
+EXAMPLES = common.ROOT / "examples" / "meshes"
 
 
 def grid_cloth(nx=37, ny=17, w=0.6, h=0.4, z=0.003):
@@ -149,16 +151,25 @@ def main() -> None:
         print(f"      baseline, one pose at a time:  {bw:6.2f} s wall {bc_:6.2f} s cpu; batch / baseline {w / bw:.2f}x wall, "
               f"{c / bc_:.2f}x cpu; same distance: {same}")
 
-    # 3. the ideal model against the simulated poses beside the repository
-    if (SHARED / "corner_fold_2.npz").exists():
-        print("\n3. ideal primitives against ../shared/meshes (MuJoCo poses): distances between count vectors")
-        flat_path = str(SHARED / "flat.npz")
-        cases = [("corner_fold_1", {"type": "corner-fold", "corner": 1, "to": (p1 + 0.2 * (p3 - p1)).tolist()}),
-                 ("corner_fold_2", {"type": "corner-fold", "corner": 1, "to": (p1 + 0.4 * (p3 - p1)).tolist()}),
-                 ("half_fold", {"type": "corner-fold", "corner": 1, "to": V[C[1], :2].tolist()})]
+    # 3. the ideal model against simulated poses: the repository's own, and those beside it
+    for folder in (EXAMPLES, SHARED):
+        if not (folder / "corner_fold_2.npz").exists():
+            continue
+        print(f"\n3. ideal primitives against {folder.relative_to(common.ROOT.parent)} (MuJoCo poses): "
+              "distances between count vectors")
+        flat_path = str(folder / "flat.npz")
+        fv = np.load(flat_path)
+        fc = fv["corners"].tolist()
+        q1, q2, q3 = (fv["vertices"][fc[k], :2] for k in (0, 1, 2))
+        cases = [("corner_fold_1", {"type": "corner-fold", "corner": 1, "to": (q1 + 0.2 * (q3 - q1)).tolist()}),
+                 ("corner_fold_2", {"type": "corner-fold", "corner": 1, "to": (q1 + 0.4 * (q3 - q1)).tolist()}),
+                 ("half_fold", {"type": "corner-fold", "corner": 1, "to": q2.tolist()}),
+                 ("diagonal_fold", {"type": "fold", "line": [q2.tolist(), fv["vertices"][fc[3], :2].tolist()]})]
         for k in ("sn", "sigma"):
             for name, pr in cases:
-                real = np.array(svc.mesh_distribution(str(SHARED / f"{name}.npz"), None, kind=k)["counts"])
+                if not (folder / f"{name}.npz").exists():
+                    continue
+                real = np.array(svc.mesh_distribution(str(folder / f"{name}.npz"), None, kind=k)["counts"])
                 ideal = svc.apply_primitive(flat_path, None, pr, kind=k)
                 flat_d = float(np.linalg.norm(np.array(ideal["before"]) - real))
                 line = f"   {k:5s} {name:14s} flat - real {flat_d:6.1f}"

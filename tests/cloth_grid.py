@@ -2,14 +2,9 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
-__all__ = ["grid_cloth", "SHARED_MESHES"]
-
-#: the simulated poses beside the repository, when they exist (compared with, never required)
-SHARED_MESHES = Path(__file__).resolve().parents[2] / "shared" / "meshes"
+__all__ = ["grid_cloth"]
 
 
 def grid_cloth(nx: int = 37, ny: int = 17, w: float = 0.6, h: float = 0.4, z: float = 0.003):

@@ -9,7 +9,8 @@ import types
 import numpy as np
 import pytest
 
-from cloth_grid import SHARED_MESHES, grid_cloth
+from cloth_grid import grid_cloth
+from example_meshes import MESHES, SHARED
 
 V, F, C = grid_cloth()
 BODY = {"vertices": V.tolist(), "faces": F.tolist(), "corners": C, "kind": "sigma"}
@@ -191,18 +192,23 @@ def test_file_variant(client):
     _problem(client.post("/v1/mesh/apply/file", files=files, data={"kind": "sn"}), 422, "invalid-request")
 
 
-@pytest.mark.skipif(not (SHARED_MESHES / "corner_fold_2.npz").exists(), reason="compared with the simulated poses when they are beside the repository")
-def test_ideal_against_the_simulated_poses(svc):
-    """Not the main assertion (the tests above are): how far the ideal model is from MuJoCo's poses."""
-    flat = np.load(SHARED_MESHES / "flat.npz")
+@pytest.mark.parametrize("where", ["examples", "shared"])
+def test_ideal_corner_folds_against_the_simulated_poses(svc, where):
+    """The ideal corner folds predict most of the change of a simulated one: closer to it than
+    the flat cloth is (examples/meshes always; ../shared/meshes when it is beside the repository)."""
+    folder = MESHES if where == "examples" else SHARED
+    if folder is None:
+        pytest.skip("no ../shared/meshes beside the repository (examples/meshes is always checked)")
+    flat = np.load(folder / "flat.npz")
     c = flat["corners"].tolist()
     p1, p3 = flat["vertices"][c[0], :2], flat["vertices"][c[2], :2]
     for name, frac in (("corner_fold_1", 0.2), ("corner_fold_2", 0.4)):
-        real = svc.mesh_distribution(str(SHARED_MESHES / f"{name}.npz"), c, kind="sigma")
-        ideal = svc.apply_primitive(str(SHARED_MESHES / "flat.npz"), c, {"type": "corner-fold", "corner": 1,
-                                                                            "to": (p1 + frac * (p3 - p1)).tolist()}, kind="sigma")
+        real = svc.mesh_distribution(str(folder / f"{name}.npz"), None, kind="sigma")
+        ideal = svc.apply_primitive(str(folder / "flat.npz"), None, {"type": "corner-fold", "corner": 1,
+                                                                     "to": (p1 + frac * (p3 - p1)).tolist()}, kind="sigma")
         d = float(np.linalg.norm(np.subtract(ideal["distribution"]["counts"], real["counts"])))
-        assert 0 < d < ideal["distance"]  # closer to the real fold than the flat cloth is
+        flat_d = float(np.linalg.norm(np.subtract(ideal["before"], real["counts"])))
+        assert 0 < d < 0.5 * flat_d, (name, d, flat_d)
 
 
 def test_m6_counts_pairs_of_vertices_and_keeps_before_aligned(client):

@@ -5,28 +5,35 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cloth_grid import SHARED_MESHES, grid_cloth
+from cloth_grid import grid_cloth
+from example_meshes import MESHES, SHARED
 
 V, F, C = grid_cloth()
 BODY = {"vertices": V.tolist(), "faces": F.tolist(), "corners": C, "kind": "sigma"}
 
 
-def _target_of_corner_fold_2(svc):
-    """corner_fold_2's distribution (MuJoCo: p1 carried 40 % along the diagonal) when the simulated
-    poses are beside the repository, else that of the ideal corner fold on the generated cloth."""
-    path = SHARED_MESHES / "corner_fold_2.npz"
+def _target_of_corner_fold_2(svc, folder):
+    """corner_fold_2's distribution (a simulated cloth: p1 carried 40 % along the diagonal), and
+    how far the ideal 40 % corner fold of the generated flat cloth is from it."""
     ideal = svc.apply_primitive(V, C, {"type": "corner-fold", "corner": 1, "to": [-0.06, -0.04]}, kind="sigma", faces=F)
-    if path.exists():
-        real = svc.mesh_distribution(str(path), None, kind="sigma")
-    else:
-        real = ideal["distribution"]
+    real = svc.mesh_distribution(str(folder / "corner_fold_2.npz"), None, kind="sigma")
     counts = {lab: n for lab, n in zip(real["labels"], real["counts"]) if n}
     ideal_distance = float(np.linalg.norm(np.subtract(ideal["distribution"]["counts"], real["counts"])))
     return counts, ideal_distance
 
 
-def test_plan_to_a_corner_fold_finds_one_corner_fold_at_least_as_close_as_the_ideal_one(client, svc):
-    counts, ideal_distance = _target_of_corner_fold_2(svc)
+@pytest.fixture(params=["examples", "shared"])
+def folder(request):
+    """The repository's own simulated poses (always there), and ../shared/meshes when it exists."""
+    if request.param == "examples":
+        return MESHES
+    if SHARED is None:
+        pytest.skip("no ../shared/meshes beside the repository (examples/meshes is always checked)")
+    return SHARED
+
+
+def test_plan_to_a_corner_fold_finds_one_corner_fold_at_least_as_close_as_the_ideal_one(client, svc, folder):
+    counts, ideal_distance = _target_of_corner_fold_2(svc, folder)
     r = client.post("/v1/mesh/plans", json={**BODY, "target": {"counts": counts}, "max_steps": 1, "primitives": ["corner-fold"]})
     assert r.status_code == 200, r.text
     plan = r.json()

@@ -330,22 +330,23 @@ GOALS = ("half-fold", "quarter-fold", "diagonal-fold", "corner-fold")
 CORNER_FOLD_FRACTION = 0.4
 
 
-def goal_primitives(name: str) -> list[tuple[int, int, float]]:
-    """The goal as corner folds (corner c, onto the start position of corner d, fraction f): corner
-    c is laid at P_c + f (P_d - P_c).
+def goal_primitives(name: str) -> list[tuple]:
+    """The goal as steps from the start pose's corners P1..P4: ``("corner", c, d, f)`` lays corner
+    c at P_c + f (P_d - P_c) (a corner fold), ``("line", i, j)`` folds along P_i -> P_j.
 
     - ``half-fold``: p1 onto p2 (the fold along the perpendicular bisector of p1 p2, which lays p4
       on p3 when the cloth is a rectangle);
     - ``quarter-fold``: the half fold, then p2 (with p1 on it) onto p3;
-    - ``diagonal-fold``: p1 onto p3 (the fold along the diagonal p2 p4 of a rectangle);
+    - ``diagonal-fold``: the p1 side turned over the diagonal p2 -> p4 (p1 lands on p3 when the
+      cloth is square);
     - ``corner-fold``: p1 laid 40 % of the way along the diagonal towards p3 (clear of the
       degenerate 50 %, where p1 would land on the diagonal p2 p4).
     """
     table = {
-        "half-fold": [(1, 2, 1.0)],
-        "quarter-fold": [(1, 2, 1.0), (2, 3, 1.0)],
-        "diagonal-fold": [(1, 3, 1.0)],
-        "corner-fold": [(1, 3, CORNER_FOLD_FRACTION)],
+        "half-fold": [("corner", 1, 2, 1.0)],
+        "quarter-fold": [("corner", 1, 2, 1.0), ("corner", 2, 3, 1.0)],
+        "diagonal-fold": [("line", 2, 4)],
+        "corner-fold": [("corner", 1, 3, CORNER_FOLD_FRACTION)],
     }
     if name not in table:
         raise InvalidInput(f"goal must be one of {', '.join(GOALS)}; got {name!r}")
@@ -354,21 +355,33 @@ def goal_primitives(name: str) -> list[tuple[int, int, float]]:
 
 def goal_poses(xy: np.ndarray, corners, name: str, sigma: float = 0.0, samples: int = 0, seed: int = 0):
     """(primitives, the goal pose (N, 2), noisy poses (samples, N, 2) or None): the named goal
-    applied in the ideal model to pose ``xy``, and with every ``to`` moved by an isotropic Gaussian
-    of standard deviation ``sigma`` when ``samples`` > 0."""
+    applied in the ideal model to pose ``xy``, and with every ``to`` (every end of a fold line)
+    moved by an isotropic Gaussian of standard deviation ``sigma`` when ``samples`` > 0."""
     corners = [int(c) for c in corners]
     start = xy[corners]
     steps = goal_primitives(name)
     prims, pose = [], xy
-    for c, d, f in steps:
-        to = start[c - 1] + f * (start[d - 1] - start[c - 1])
-        prims.append(Primitive("corner-fold", corner=c, to=to))
-        pose, _ = fold_points(pose, bisector(pose[corners[c - 1]], to))
+    for step in steps:
+        if step[0] == "corner":
+            _, c, d, f = step
+            to = start[c - 1] + f * (start[d - 1] - start[c - 1])
+            prims.append(Primitive("corner-fold", corner=c, to=to))
+            line = bisector(pose[corners[c - 1]], to)
+        else:
+            line = np.stack([start[step[1] - 1], start[step[2] - 1]])
+            prims.append(Primitive("fold", line=line))
+        pose, _ = fold_points(pose, line)
     noisy = None
     if samples > 0:
         rng = np.random.default_rng(seed)
         noisy = np.broadcast_to(xy, (samples,) + xy.shape).copy()
-        for c, d, f in steps:
-            to = start[c - 1] + f * (start[d - 1] - start[c - 1]) + rng.normal(0.0, sigma, size=(samples, 2))
-            noisy, _ = fold_points(noisy, bisector(noisy[:, corners[c - 1]], to))
+        for step in steps:
+            if step[0] == "corner":
+                _, c, d, f = step
+                to = start[c - 1] + f * (start[d - 1] - start[c - 1]) + rng.normal(0.0, sigma, size=(samples, 2))
+                lines = bisector(noisy[:, corners[c - 1]], to)
+            else:
+                ends = np.stack([start[step[1] - 1], start[step[2] - 1]])
+                lines = ends[None] + rng.normal(0.0, sigma, size=(samples, 2, 2))
+            noisy, _ = fold_points(noisy, lines)
     return prims, pose, noisy

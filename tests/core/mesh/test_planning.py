@@ -92,10 +92,17 @@ def test_goals_are_the_documented_folds():
     for goal in GOALS:
         prims, pose, noisy = goal_poses(XY, C, goal, sigma=1e-4, samples=5, seed=1)
         reasons = degeneracies(pose[C], 1e-9)
-        assert bool(reasons) == (goal != "corner-fold"), goal
+        assert bool(reasons) == (goal in ("half-fold", "quarter-fold")), goal
         assert noisy.shape == (5,) + XY.shape
     _, pose, _ = goal_poses(XY, C, "corner-fold")
     assert np.allclose(pose[C[0]], XY[C[0]] + 0.4 * (XY[C[2]] - XY[C[0]]))
+    _, pose, _ = goal_poses(XY, C, "diagonal-fold")  # p1 mirrored over the diagonal p2 p4
+    p2, p4 = XY[C[1]], XY[C[3]]
+    assert np.isclose(np.linalg.norm(pose[C[0]] - p2), np.linalg.norm(XY[C[0]] - p2))
+    assert np.isclose(np.linalg.norm(pose[C[0]] - p4), np.linalg.norm(XY[C[0]] - p4))
+    sv, _, sc = grid_cloth(nx=9, ny=9, w=0.4, h=0.4)
+    _, pose, _ = goal_poses(sv[:, :2], sc, "diagonal-fold")  # a square: p1 onto p3, degenerate
+    assert degeneracies(pose[sc], 1e-9) == ["p1 lands on p3"]
     _, pose, _ = goal_poses(XY, C, "quarter-fold")
     assert np.allclose(pose[C], XY[C[2]], atol=1e-12)  # all four corners onto p3
     with pytest.raises(InvalidInput, match="goal must be one of half-fold, quarter-fold, diagonal-fold, corner-fold"):
