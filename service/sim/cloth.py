@@ -211,9 +211,16 @@ class ClothSim:
         hide a cloth at rest, while a slow creep (a fold unrolling) is still caught."""
         p = self.params
         budget = p.settle_time if budget is None else budget
-        self.model.opt.noslip_iterations = int(p.noslip_iterations)  # only while settling
+        # first without MuJoCo's no-slip pass (its cost grows with the square of the contacts);
+        # a cloth still creeping after ``noslip_after`` seconds gets it for the rest of the budget
+        first = min(budget, p.noslip_after) if p.noslip_iterations else budget
+        if self._settle(first):
+            return True
+        if first >= budget:
+            return False
+        self.model.opt.noslip_iterations = int(p.noslip_iterations)
         try:
-            return self._settle(budget)
+            return self._settle(budget - first)
         finally:
             self.model.opt.noslip_iterations = 0
 

@@ -63,13 +63,14 @@ class SimParams:
 
     - ``timestep``: s (default 0.002; Euler integration, CG solver).
     - ``solver_tolerance``, ``solver_iterations``: MuJoCo's constraint solver (1e-4, 100).
-    - ``noslip_iterations``: MuJoCo's no-slip friction pass while settling (default 3; off
-      while grasps move, where it only costs): without it soft friction lets a heap creep for
-      seconds and many drops never settle.
+    - ``noslip_iterations``: MuJoCo's no-slip friction pass (default 3), used only when a
+      cloth is still moving ``noslip_after`` (0.5) simulated seconds into settling: without it
+      soft friction lets a heap creep for seconds and many drops never settle; with it a
+      step costs up to 20 times more on a folded cloth, so it is off while grasps move.
     - ``lift_height``: least height in m a carried vertex is lifted over its straight path
       (default 0.05); the arc is at least ``lift_ratio`` (0.5) of the distance carried high,
       so a corner fold's corner moves on about the semicircle of the ideal fold.
-    - ``speed``: m/s, the fastest grasped vertex's speed along its path (default 0.5).
+    - ``speed``: m/s, the fastest grasped vertex's peak speed along its path (default 1.0).
     - ``hold``: s held still at the end of a motion before release (default 0.1).
     - ``settle_speed``: m/s; the cloth has settled when no vertex moved faster than this on
       average (its net displacement, see ``ClothSim.settle``) ...
@@ -84,9 +85,10 @@ class SimParams:
     solver_tolerance: float = 1e-4
     solver_iterations: int = 100
     noslip_iterations: int = 3
+    noslip_after: float = 0.5
     lift_height: float = 0.05
     lift_ratio: float = 0.5
-    speed: float = 0.5
+    speed: float = 1.0
     hold: float = 0.1
     settle_speed: float = 0.01
     settle_hold: float = 0.2
@@ -98,7 +100,7 @@ class SimParams:
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive number, got {value!r}")
-        for name in ("lift_height", "lift_ratio", "hold", "settle_hold", "settle_time"):
+        for name in ("lift_height", "lift_ratio", "hold", "settle_hold", "settle_time", "noslip_after"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be >= 0, got {value!r}")
