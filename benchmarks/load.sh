@@ -3,6 +3,8 @@
 # req/s and p99 of /livez, classify (6 points), neighbours, shortest and mesh (a 60x60 grid);
 # then /livez p99 while 64 connections keep mesh requests in flight; and the error count
 # (non-2xx answers and socket errors over every run). Bounded: about 3 s per row, ~1.5 min.
+# Hostile and unlucky requests (upload bombs, unbounded pictures, idle floods, large answers),
+# their worst-case CPU and RSS, and RSS over a soak: benchmarks/hostile.py [--soak SECONDS].
 #
 #   benchmarks/load.sh [--database-url PATH] [--seconds S]
 #
