@@ -75,6 +75,7 @@ nav:
       - Serving and security: serving.md
       - The store: store.md
       - n = 7: n7.md
+      - n = 8: n8.md
   - Reference:
       - HTTP API: http-api.md
       - Command line: cli.md

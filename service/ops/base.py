@@ -52,6 +52,7 @@ class Limits:
     max_label_work: int = 50_000_000  # sum of n!*C(n,3) for S_n labels computed outside the store
     max_body_bytes: int = 16 * 1024 * 1024  # enforced by the HTTP layer
     deadline_ms: int = 30_000  # a request's work stops past it (HTTP: 504)
+    max_orbit_expanded: int = 200_000  # strata one n = 8 shortest-path search may expand
 
 
 def describe_kind(kind: str) -> str:
@@ -128,6 +129,18 @@ class ServiceBase:
             return self.orbit_graphs[n]
         except KeyError:
             raise NotStored(f"no stored stratification for n={n}; the store holds {self._held(n)}") from None
+
+    def _orbit_lookup(self, signs: str):
+        """(graph, code) when the signs are of an n held by its orbits, else None."""
+        s = from_string(signs)
+        n = n_from_length(s.size)
+        if n not in self.orbit_graphs:
+            return None
+        violation = find_violation(s)
+        if violation is not None:
+            raise NotRealisable(f"{signs} is no configuration of {n} points: {violation.message}",
+                                violation.subset, violation.relation)
+        return self.orbit_graphs[n], encode(s)
 
     def _orbit_stratum_body(self, graph, code: int) -> dict:
         st = graph.stratum(code)

@@ -4,28 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.geometry.chirotope import find_violation
-from ..core.errors import NotRealisable
 from ..core.graph.atlas import alignment
-from ..core.geometry.signs import encode, from_string, n_from_length
 from .base import ServiceBase
 
 __all__ = ["StrataOps"]
 
 
 class StrataOps(ServiceBase):
-    def _orbit_lookup(self, signs: str):
-        """(graph, code) when the signs are of an n held by its orbits, else None."""
-        s = from_string(signs)
-        n = n_from_length(s.size)
-        if n not in self.orbit_graphs:
-            return None
-        violation = find_violation(s)
-        if violation is not None:
-            raise NotRealisable(f"{signs} is no configuration of {n} points: {violation.message}",
-                                violation.subset, violation.relation)
-        return self.orbit_graphs[n], encode(s)
-
     def stratum(self, signs: str) -> dict:
         """The stratum with these signs: witness, degree, state labels (n = 8: its S_n orbit,
         the relabelling to the orbit's lowest member and the stabiliser's order)."""

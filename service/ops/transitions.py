@@ -10,6 +10,7 @@ from ..core.errors import (
     InvalidInput,
 )
 from ..core.graph.atlas import Atlas, NotAStratum, Path, alignment
+from ..core.graph.orbitgraph import RestrictionBound
 from ..core.strata.model import Transported
 from .base import NotStored, ServiceBase
 
@@ -45,6 +46,12 @@ class TransitionOps(ServiceBase):
         avoid_states: Sequence[Mapping] | None = None,
     ) -> dict:
         """A shortest sequence of wall crossings (see the API docs for the shapes)."""
+        orbit = self._orbit_endpoints(source, target)
+        if orbit is not None:
+            if over != "strata" or movable is not None or avoid or avoid_states:
+                raise InvalidInput(f"n={orbit[0].n} is held by its S_n orbits: only a shortest transition between two "
+                                   "strata is served (no 'over', 'movable', 'avoid' or 'avoid_states')")
+            return self._orbit_shortest(source, *orbit)
         atlas, src = self._endpoint(source, "source")
         n = atlas.n
         mov = None
@@ -91,6 +98,59 @@ class TransitionOps(ServiceBase):
             **body,
             "plan": self._plan_link(source, body, kind, tgt_state, movable, n),
         }
+
+    def _orbit_endpoints(self, source: Mapping, target: Mapping):
+        """(graph, source code, target code) when both ends are strata of an n held by its
+        orbits (given by signs, or by points classified exactly), else None."""
+        if not self.orbit_graphs:
+            return None
+        ends = []
+        for spec, role in ((source, "source"), (target, "target")):
+            if spec.get("signs") is not None:
+                signs = spec["signs"]
+            elif spec.get("points") is not None:
+                c = self.classify(spec["points"], 0.0, spec.get("normal"), up=spec.get("up"), row_format=spec.get("row_format"))
+                if c["n"] not in self.orbit_graphs:
+                    return None
+                if c["stratum"] is None:
+                    raise InvalidInput(f"the {role} configuration lies on a wall or has occluded points")
+                signs = c["signs"]
+            else:
+                return None
+            found = self._orbit_lookup(signs)
+            if found is None:
+                return None
+            ends.append(found)
+        (g, a), (h, b) = ends
+        if g is not h:
+            raise InvalidInput(f"source and target have different n ({g.n} and {h.n})")
+        return g, a, b
+
+    def _orbit_shortest(self, source: Mapping, graph, a: int, b: int) -> dict:
+        n = graph.n
+        bound = self._orbit_bound(n)
+        codes, _ = graph.shortest_path(a, b, bound, max_expanded=self.limits.max_orbit_expanded)
+        steps = [{"signs": self._signs(codes[0], n), "crossed": None}]
+        for x, y in zip(codes, codes[1:]):
+            nb = next(v for v in graph.neighbours(x) if v["code"] == y)
+            t = tuple(p - 1 for p in nb["triple"])
+            steps.append({"signs": self._signs(y, n), "crossed": {
+                "triple": nb["triple"], "alignment": alignment(t, nb["middle"] - 1), "movers": nb["triple"],
+                "witness": np.asarray(nb["wall"]).tolist(), "from": self._signs(x, n), "to": self._signs(y, n),
+            }})
+        return {
+            "n": n, "over": "strata", "source": steps[0]["signs"], "target": steps[-1]["signs"],
+            "target_state": None, "length": len(codes) - 1, "path": steps,
+            "plan": self._plan_link(source, {"path": steps}, None, None, None, n),
+        }
+
+    def _orbit_bound(self, n: int):
+        """The A* bound of n from the stored n - 1 (None: Hamming distance only)."""
+        cache = self.__dict__.setdefault("_orbit_bounds", {})
+        if n not in cache:
+            sub = self.atlases.get(n - 1)
+            cache[n] = None if sub is None else RestrictionBound(n, sub.strat.codes, sub.strat.edge_a, sub.strat.edge_b)
+        return cache[n]
 
     def _plan_link(self, source: Mapping, body: dict, kind, tgt_state, movable, n: int) -> dict | None:
         """The execute-ready request of POST /v1/plans/motion for this transition: single-point

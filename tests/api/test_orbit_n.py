@@ -75,3 +75,21 @@ def test_over_http(orbit_store, client):
 
 def osvc_degree(c, signs):
     return c.get(f"/v1/strata/{signs}").json()["degree"]
+
+
+def test_shortest_transitions_by_astar_match_the_flat_store(osvc, svc):
+    signs = _sample(svc, 12)
+    for a, b in zip(signs[::2], signs[1::2]):
+        got, want = osvc.shortest({"signs": a}, {"signs": b}), svc.shortest({"signs": a}, {"signs": b})
+        assert got["length"] == want["length"] and got["source"] == a and got["target"] == b
+        for prev, step in zip(got["path"], got["path"][1:]):
+            w = integer_signs(np.asarray(step["crossed"]["witness"])[None])[0]
+            assert (w == 0).sum() == 1 and step["crossed"]["from"] == prev["signs"]
+    with pytest.raises(Exception, match="only a shortest transition between two strata"):
+        osvc.shortest({"signs": signs[0]}, {"signs": signs[1]}, over="sn")
+
+
+def test_shortest_over_http(orbit_store):
+    with TestClient(create_app(Settings(database_url=str(orbit_store)))) as c:
+        r = c.post("/v1/transitions/shortest", json={"source": {"signs": "+" * 20}, "target": {"signs": "-" * 20}})
+        assert r.status_code == 200 and r.json()["length"] == len(r.json()["path"]) - 1 >= 20
