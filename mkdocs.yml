@@ -71,6 +71,7 @@ nav:
       - Motion plans: plans.md
       - Meshes: meshes.md
       - Folding and plans: primitives.md
+      - The cloth simulator: simulator.md
       - Datasets: datasets.md
       - Serving and security: serving.md
       - The store: store.md
