@@ -69,7 +69,7 @@ def test_built_from_stratifications(svc):
     small = Service({n: svc.atlas(n).strat for n in (3, 4)})
     assert small.n_values == [3, 4] and small.n_max == 4
     assert small.classify([[0, 0], [4, 0], [4, 3], [0, 3], [1, 1]])["note"] == (
-        "no stored stratum exists for n=5: the store holds n = 3..4"
+        "no stored stratum exists for n=5: the store holds n = 3..4 (build n = 5 with `clothstrata build --n-max 5`)"
     )
     odd = Service({3: svc.atlas(3).strat, 5: svc.atlas(5).strat})
     with pytest.raises(NotStored, match=r"the store holds n in \{3, 5\}"):
