@@ -15,7 +15,7 @@ __all__ = ["draw_mesh_plan", "MAX_PANELS"]
 
 #: the most panels a picture has (the start and 6 steps)
 MAX_PANELS = 7
-_PANEL_W, _PANEL_H = 3.0, 5.0
+_PANEL_W, _HIST_H = 3.0, 1.6
 
 
 def _short(text: str, width: int = 48) -> str:
@@ -32,13 +32,16 @@ def draw_mesh_plan(panels: list[dict], labels: list[str], title: str, fmt: str =
     shown = np.nonzero(hist.max(axis=0) > 0)[0] if hist.size else np.zeros(0, dtype=np.int64)
     colours = _colours(len(labels))
     k = len(panels)
-    fig = _figure(_PANEL_W * k + 0.6, _PANEL_H)
     allpts = np.concatenate([p["uv"] for p in panels])
     lo, hi = allpts.min(axis=0), allpts.max(axis=0)
     pad = 0.06 * max(float(np.hypot(*(hi - lo))), 1e-12)
+    span = (hi - lo) + 2 * pad
+    top = _PANEL_W * float(np.clip(span[1] / span[0], 0.3, 3.0))  # the poses' own aspect, no blank
+    fig = _figure(_PANEL_W * k + 0.6, top + _HIST_H + 0.8)
     index = {lab: i for i, lab in enumerate(labels)}
+    grid = fig.add_gridspec(2, k, height_ratios=[top, _HIST_H])
     for col, panel in enumerate(panels):
-        ax = fig.add_subplot(2, k, col + 1)
+        ax = fig.add_subplot(grid[0, col])
         ax.set_aspect("equal")
         ax.set_xlim(lo[0] - pad, hi[0] + pad)
         ax.set_ylim(lo[1] - pad, hi[1] + pad)
@@ -58,7 +61,7 @@ def draw_mesh_plan(panels: list[dict], labels: list[str], title: str, fmt: str =
         for i, idx in enumerate(c.tolist()):
             ax.annotate(f"p{i + 1}", uv[idx], textcoords="offset points", xytext=(3, 3), fontsize=7, gid=f"corner-{col}-p{i + 1}")
         ax.set_title(_short(panel["caption"]), fontsize=7)
-        hx = fig.add_subplot(2, k, k + col + 1)
+        hx = fig.add_subplot(grid[1, col])
         hx.bar(np.arange(shown.size), hist[col, shown], color=[colours[i] for i in shown.tolist()], gid=f"histogram-{col}")
         hx.set_ylim(0, 1)
         hx.set_xticks(np.arange(shown.size), [str(i + 1) for i in shown.tolist()], fontsize=6)
