@@ -16,7 +16,7 @@ from ..core.geometry.frames import check_up, plane_basis, rows_to_points, to_pla
 from ..core.geometry.orientation import CCW_ERRBOUND_A, near_walls, orientation_signs
 from ..core.geometry.signs import encode_many, to_string, triples
 from .base import PayloadTooLarge, ServiceBase
-from .classify import _LISTED
+from .classify import _LISTED, relative_near_walls
 from .deadline import checkpoint
 
 __all__ = ["BatchOps"]
@@ -245,7 +245,7 @@ class BatchOps(ServiceBase):
         s = orientation_signs(q)
         fine &= (s != 0).all(axis=1)
         if tolerance > 0:
-            fine &= ~near_walls(q, tolerance).any(axis=1)
+            fine &= ~relative_near_walls(q, tolerance).any(axis=1)
         index = self.atlases[n].indices_of(encode_many(s))
         return np.where(fine & (index >= 0), index, -1)
 

@@ -42,6 +42,17 @@ def _occluded(points) -> list[int]:
         return []
 
 
+def relative_near_walls(q: np.ndarray, tolerance: float) -> np.ndarray:
+    """:func:`near_walls` with ``tolerance`` relative to the size of each configuration: the
+    diagonal of its bounding box in the table plane, as on the mesh routes (and as ``clearance``
+    of a plan), so a cloth in metres and in millimetres gets the same answer. (..., n, 2) ->
+    (..., C(n,3)) bool."""
+    span = q.max(axis=-2) - q.min(axis=-2)
+    diagonal = np.hypot(span[..., 0], span[..., 1])
+    scale = np.where(diagonal > 0, diagonal, 1.0)[..., None, None]
+    return near_walls(q / scale, tolerance)
+
+
 class ClassifyOps(ServiceBase):
     def _points(
         self, points, normal=None, up=None, row_format=None, labels=None, min_points: int = 3
@@ -140,7 +151,7 @@ class ClassifyOps(ServiceBase):
     def _classify_plane(self, q: np.ndarray, warnings: list[str], tolerance: float) -> dict:
         n = q.shape[0]
         s = orientation_signs(q)
-        degenerate = (s == 0) | (near_walls(q, tolerance) if tolerance > 0 else False)
+        degenerate = (s == 0) | (relative_near_walls(q, tolerance) if tolerance > 0 else False)
         out = self._classify_answer(n, to_string(s), degenerate, warnings, [])
         if n not in self.atlases or degenerate.any():
             out["valid"] = find_violation(s) is None if n <= 12 else None
@@ -178,7 +189,7 @@ class ClassifyOps(ServiceBase):
         self._summarise(out, atlas, found)
         out["note"] = (
             f"{out['degenerate_count']} triple(s) lie on a wall"
-            + (f" or within {tolerance} of one" if tolerance > 0 else "")
+            + (f" or within {tolerance:g} x the points' diagonal of one" if tolerance > 0 else "")
             + "; "
             f"{found.size} stored strata resolve them"
             + (f" (the first {len(out['consistent'])} listed)" if len(out["consistent"]) < found.size else "")
@@ -206,7 +217,9 @@ class ClassifyOps(ServiceBase):
         s = np.where(unknown, 0, orientation_signs(q)).astype(np.int8)
         wall = ~unknown & (s == 0)
         if tolerance > 0 and len(known) >= 3:
-            wall |= ~unknown & near_walls(q, tolerance)
+            span = q[known].max(axis=0) - q[known].min(axis=0)
+            diagonal = float(np.hypot(*span)) or 1.0  # the known points' size, as for relative_near_walls
+            wall |= ~unknown & near_walls(q / diagonal, tolerance)
         chars = np.array(list(to_string(np.where(unknown, 1, s))))
         chars[unknown] = "?"
         names = ", ".join(f"p{i + 1}" for i in occluded)

@@ -82,7 +82,7 @@ def test_tolerance_marks_near_walls(client):
     assert near["degenerate"] == [[1, 2, 5]]
     assert near["stratum"] is None
     assert near["consistent"] == ["+++++--+++", "++++---+++"]
-    assert near["note"].startswith("1 triple(s) lie on a wall or within 0.01 of one; 2 stored strata")
+    assert near["note"].startswith("1 triple(s) lie on a wall or within 0.01 x the points' diagonal of one; 2 stored strata")
 
 
 def test_batch(client):

@@ -188,3 +188,20 @@ def test_a_start_without_pyc_files_says_so(monkeypatch, tmp_path):
     monkeypatch.setattr(server.sys, "dont_write_bytecode", False)
     (tmp_path / "missing.pyc").unlink()
     assert server.bytecode_warning() is None
+
+
+@pytest.mark.parametrize("unit", [1.0, 1000.0, 1e-3])
+def test_tolerance_means_the_same_in_any_unit(client, unit):
+    """`tolerance` is relative to the points' size on classify as on the mesh routes: the same
+    cloth in metres and in millimetres gets the same answer."""
+    cloth = np.array([[0, 0], [0.6, 0], [0.6, 0.4], [0, 0.4], [0.3, 0.0004]]) * unit  # p5 0.4 mm above an edge
+    one = client.post("/v1/classify", json={"points": cloth.tolist(), "tolerance": 1e-3}).json()
+    assert one["degenerate"] == [[1, 2, 5]] and one["stratum"] is None
+    clear = client.post("/v1/classify", json={"points": cloth.tolist(), "tolerance": 1e-4}).json()
+    assert clear["degenerate"] == [] and clear["stratum"]["signs"] == one["signs"]
+    batch = client.post("/v1/classify", json={"configurations": [cloth.tolist()] * 2, "tolerance": 1e-3}).json()
+    assert [r["degenerate"] for r in batch["results"]] == [[[1, 2, 5]]] * 2
+    hidden = client.post("/v1/classify", json={"points": [*cloth[:4].tolist(), cloth[4].tolist(), None], "tolerance": 1e-3}).json()
+    assert hidden["degenerate"] == [[1, 2, 5]]
+    mesh = client.post("/v1/mesh/distribution", json={"vertices": cloth.tolist(), "corners": [0, 1, 2, 3], "tolerance": 1e-3}).json()
+    assert mesh["on_wall"] == [4]

@@ -3,7 +3,8 @@ works: clean module names, typed models, and one call per kind of body against t
 
 The generator is installed into a venv of its own (it pins an older httpx than the project);
 the generated package is imported here (it needs `attrs`, in the `test` extra) and called
-through the app's test client. Skipped only when the generator cannot be installed.
+through the app's test client: every module imports, and every operation is called with its
+documented example. Skipped only when the generator cannot be installed.
 """
 
 from __future__ import annotations
@@ -115,3 +116,100 @@ def test_typed_answers_with_the_generated_client(generated, client):
         client=c, body=TransitionRequest(source=SourceBySigns(signs="++++"), target=TargetBySigns(signs="+++-"))
     )
     assert path.length == 1 and [s.signs for s in path.path] == ["++++", "+++-"]
+
+
+# multipart fields an operation requires besides `file`, by field name
+_FORM_FIELDS = {"primitive": json.dumps({"type": "fold", "line": [[0.3, -1], [0.3, 1]]}), "corners": "auto"}
+
+
+def _grid_obj() -> bytes:
+    lines = [f"v {x * 0.1:.1f} {y * 0.1:.1f} 0" for y in range(5) for x in range(7)]
+    for y in range(4):
+        for x in range(6):
+            a, b, c, d = 7 * y + x + 1, 7 * y + x + 2, 7 * (y + 1) + x + 2, 7 * (y + 1) + x + 1
+            lines += [f"f {a} {b} {c}", f"f {a} {c} {d}"]
+    return ("\n".join(lines) + "\n").encode()
+
+
+def _example(param: dict):
+    for holder in (param, param.get("schema", {})):
+        if "example" in holder:
+            return holder["example"]
+        if holder.get("examples"):
+            ex = holder["examples"]
+            first = next(iter(ex.values())) if isinstance(ex, dict) else ex[0]
+            return first.get("value", first) if isinstance(first, dict) else first
+    return param.get("schema", {}).get("default")
+
+
+def _members(annotation) -> list:
+    import types
+    import typing
+
+    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
+        return [a for a in typing.get_args(annotation) if a is not type(None)]
+    return [annotation]
+
+
+def _body(module, content: dict):
+    """A body for the operation: its first JSON example, or a multipart form with a mesh file."""
+    import inspect
+    import io
+
+    from clothstrata_client.types import File
+
+    annotation = inspect.signature(module.sync_detailed).parameters["body"].annotation
+    models = [m for m in _members(annotation) if hasattr(m, "from_dict")]
+    if "application/json" in content:
+        examples = content["application/json"].get("examples") or {}
+        value = next(iter(examples.values()))["value"] if examples else content["application/json"]["example"]
+        errors = []
+        for model in models:
+            try:
+                return model.from_dict(value)
+            except (KeyError, TypeError, ValueError) as exc:
+                errors.append(f"{model.__name__}: {exc!r}")
+        raise AssertionError(f"{module.__name__}: no body model takes the example ({errors})")
+    schema = content["multipart/form-data"]["schema"]
+    fields = {k: _FORM_FIELDS[k] for k in schema.get("required", []) if k != "file"}
+    fields.setdefault("corners", "auto")
+    return models[0](file=File(payload=io.BytesIO(_grid_obj()), file_name="flat.obj"), **fields)
+
+
+def test_every_operation_imports_and_answers(generated, client):
+    """Every module of the generated client imports, and each operation, called with its documented
+    example, answers 200 (parsed into its model where the answer is JSON)."""
+    import inspect
+
+    spec = client.get("/openapi.json").json()
+    root = Path(generated.__file__).parent / "api"
+    modules = {p.stem: f"clothstrata_client.api.{p.parent.name}.{p.stem}" for p in root.glob("*/*.py") if p.stem != "__init__"}
+    # not raising on an "unexpected" status: the generator leaves out the picture answers (SVG, PNG)
+    c = generated.Client(base_url="http://testserver", raise_on_unexpected_status=False)
+    c.set_httpx_client(client)
+    called, skipped = set(), set()
+    for item in spec["paths"].values():
+        for op in item.values():
+            name = op["operationId"]
+            content = op.get("requestBody", {}).get("content", {})
+            if name not in modules:
+                # the generator skips an operation only when it supports none of its body types
+                assert not set(content) & {"application/json", "multipart/form-data", "application/octet-stream"}, name
+                skipped.add(name)
+                continue
+            module = importlib.import_module(modules[name])
+            accepted = inspect.signature(module.sync_detailed).parameters
+            kwargs = {}
+            for param in op.get("parameters", []):
+                if param.get("required"):
+                    python = next(p for p in accepted if p.strip("_") == param["name"].replace("-", "_"))
+                    kwargs[python] = _example(param)
+            if content:
+                kwargs["body"] = _body(module, content)
+            r = module.sync_detailed(client=c, **kwargs)
+            assert r.status_code == 200, (name, r.content[:500])
+            if r.headers.get("content-type", "").startswith("application/json"):
+                assert r.parsed is not None and type(r.parsed).__name__ != "Problem", name
+            called.add(name)
+    assert called == set(modules), set(modules) - called
+    assert {"mesh_distribution", "mesh_distribution_file", "classify", "plan_motion", "zones_picture"} <= called

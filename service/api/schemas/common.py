@@ -154,7 +154,9 @@ Row = Annotated[
 Tolerance = Annotated[
     float,
     # the constraint before the validator: after it, the schema would say "ge" instead of "minimum"
-    Field(ge=0, description="triples with a point within this distance of the line through the other two count as degenerate"),
+    Field(ge=0, description="relative to the size of the points (the diagonal of their bounding box, seen from above), "
+          "as on the mesh routes: a triple with a point within tolerance x diagonal of the line through the other two "
+          "counts as on a wall (default 0: exact signs only)"),
     BeforeValidator(finite_number("`tolerance`", article=False)),
 ]
 
