@@ -10,7 +10,7 @@ from service.core.errors import InvalidInput
 from service.core.geometry.orientation import integer_signs
 from service.core.geometry.signs import decode_many, encode_many, triples
 from service.core.strata.enumerate import enumerate_strata, extend_codes
-from service.core.strata.orbitflips import certify_flips, cross_wall
+from service.core.strata.orbitflips import certify_flips, cross_wall, flips_near_sigma
 from service.core.strata.orbits import extension_frames, orbits
 from service.core.strata.orbitwitness import grow_pools
 from service.core.strata.relabel import sn_canonical, sn_label_search
@@ -124,3 +124,28 @@ def test_orbit_counts_refuse_a_wrong_stabiliser(monkeypatch):
     finally:
         monkeypatch.undo()
         mod.orbits.cache_clear()
+
+
+def test_flips_from_sigma_close_on_every_orbit_of_six():
+    labels, pools, flips, unsure = flips_near_sigma(6, 30)
+    assert labels.tolist() == orbits(6).labels.tolist() and unsure == 0  # the flip graph is connected
+    assert len(flips.orbit) == 126
+
+
+def test_a_certified_part_of_eight_near_sigma():
+    """The orbits of n = 8 within two flips of sigma*, each fact checked exactly (the whole n = 8
+    build takes minutes: ``clothstrata build --n-max 8``)."""
+    labels, pools, f, unsure = flips_near_sigma(8, 2)
+    assert unsure == 0 and labels[0] == 0 and len(labels) == 7 and len(f.orbit) == 16
+    lab, _, _ = sn_canonical(decode_many(labels, 8), 8)
+    assert lab.tolist() == labels.tolist()  # each is the lowest member of its orbit
+    for o, P in pools.items():
+        assert (encode_many(integer_signs(P)) == labels[o]).all()
+    T = comb(8, 3)
+    for e in range(len(f.orbit)):
+        a, p = int(f.orbit[e]), int(f.pos[e])
+        want = decode_many(labels[[a]], 8)[0]
+        want[p] = 0
+        assert (integer_signs(f.wall[e][None])[0] == want).all() and np.abs(f.wall[e]).max() < 2**31
+        flipped = decode_many(labels[[a]] ^ (1 << (T - 1 - p)), 8)[0]
+        assert int(encode_many(act(f.perm[e], flipped)[None])[0]) == int(labels[f.target[e]])
