@@ -128,8 +128,10 @@ def main() -> None:
     n = args.n
     warm = [[0, 0], [4, 0], [4, 3], [0, 3], [2, 1], [1, 2.5], [3, 2.2]][:n]
     svc.plan(warm, {"signs": "+" * len(triples(n))})  # warm-up
-    for kind in svc.atlas(n).kinds():  # the quotients the state targets read (built once a process)
+    for kind in svc.atlas(n).kinds():  # the state indices the state targets read (built once a process)
         svc.plan(warm, {"state": "+" * len(triples(n)), "kind": kind})
+    for kind in ("sn", "cyclic"):  # and the quotient graphs (as the first shortest over them builds)
+        svc.atlas(n)._quotient_adjacency(kind, None)
     if "stratum" not in skip:
         side_by_side(svc, args.queries, False, args.seed, n)
     if "state" not in skip:

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from service.core.graph.atlas import Atlas
-from service.core.motion.distoracle import ListDistances, QuotientDistances, TableDistances, target_distances
+from service.core.motion.distoracle import (ListDistances, QuotientDistances, SetDistances, TableDistances,
+                                            target_distances)
 from service.core.motion.plan import Planner, crossing_distances
 from service.core.motion.planverify import verify_plan
 from service.core.geometry.orientation import orientation_signs
@@ -63,13 +64,16 @@ def test_state_targets_exact_or_consistent_bounds(pair, kind):
         members = atlas.members(kind, int(label))
         bfs = crossing_distances(plain, members)
         oracle = target_distances(atlas, members, True)
-        if oracle is None:  # another kind's state: the search's BFS
-            assert kind not in ("sn", "cyclic") and members.size > 1
-            continue
-        got = np.asarray([oracle[v] for v in range(atlas.n_strata)])
-        assert isinstance(oracle, QuotientDistances if members.size > 1 else TableDistances)
         if members.size == 1:
-            got = _all(oracle, atlas, int(members[0]))
+            assert isinstance(oracle, TableDistances)
+        elif kind in ("sn", "cyclic"):
+            assert isinstance(oracle, QuotientDistances)
+        else:  # another kind's state: member by member, unless it is a union of orbits
+            assert isinstance(oracle, SetDistances) or (isinstance(oracle, QuotientDistances) and oracle.exact)
+        if isinstance(oracle, QuotientDistances):
+            got = np.asarray([oracle[v] for v in range(atlas.n_strata)])
+        else:  # through neighbours, as the search meets them, from a walk at one start
+            got = _all(oracle, atlas, int(rng.integers(atlas.n_strata)))
         if oracle.exact:
             assert np.array_equal(got, bfs)
         else:
@@ -87,7 +91,8 @@ def test_plans_with_the_table_are_verified_and_minimal(pair):
         X = rng.normal(size=(n, 2))
         src = _index(atlas, X)
         if trial % 3 == 2:
-            kind = ["sn", "sigma", "cyclic"][trial % 9 // 3]
+            kind = ["sn", "sigma", "cyclic", "gamma_mn_4"][trial % 12 // 3]
+            kind = kind if kind in atlas.strat.states else "sigma"
             labels = atlas.state_labels(kind)
             targets = atlas.members(kind, int(labels[rng.integers(labels.size)]))
         else:
