@@ -134,6 +134,7 @@ class PrimitiveOps(MeshOps):
             new_local, info_sim = self._simulate(md, local, raw, basis, c, prim, rest_vertices, normal, up, row_format, params)
             moved = None
             info.update(info_sim)
+            warnings += [f"simulator: {w}" for w in info_sim["simulator"].get("warnings", [])]
         new_raw = self._lower(new_local, basis, raw)
         after = self._mesh(new_raw, c.tolist(), kind, m, normal, tolerance, md.faces, up, row_format, method, samples,
                            seed, allow_coincident=True)

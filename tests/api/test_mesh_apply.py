@@ -159,14 +159,16 @@ def test_mujoco_result_and_timeout_are_mapped(client, svc, monkeypatch):
         seen.update(corners=corners, primitive=primitive, params=params, deadline=deadline, rest=rest)
         out = np.array(vertices, dtype=np.float64)
         out[corners[0], :2] = primitive["to"]
-        return types.SimpleNamespace(vertices=out, settled=True, info={"mujoco_version": "test", "params": params or {}})
+        return types.SimpleNamespace(vertices=out, settled=True, info={"mujoco_version": "test", "params": params or {},
+                                                                         "warnings": ["a grasp slipped"]})
 
     _fake_sim(monkeypatch, settle)
     r = client.post("/v1/mesh/apply", json={**BODY, "primitive": CORNER_FOLD, "model": "mujoco", "params": {"timestep": 0.002}})
     got = r.json()
     assert r.status_code == 200, r.text
     assert got["details"]["approximate"] is True and got["details"]["settled"] is True
-    assert got["details"]["simulator"] == {"mujoco_version": "test", "params": {"timestep": 0.002}}
+    assert got["details"]["simulator"] == {"mujoco_version": "test", "params": {"timestep": 0.002}, "warnings": ["a grasp slipped"]}
+    assert got["warnings"] == ["simulator: a grasp slipped"]
     assert seen["corners"] == C and seen["primitive"] == CORNER_FOLD and seen["deadline"] is not None and seen["rest"] is None
     assert np.allclose(got["vertices"][C[0]], [-0.06, -0.04, V[0, 2]])
     in_process = svc.apply_primitive(V, C, CORNER_FOLD, model="mujoco", faces=F, kind="sigma")

@@ -1,4 +1,6 @@
-"""Cloth meshes: the distribution of their vertices over states, topology (auto corners), subsets.
+"""Cloth meshes: the distribution of their vertices over states, topology (auto corners), subsets;
+primitives (the ideal model of a fold), batch (many poses scored at once), planning (between
+distributions).
 
 May import :mod:`service.core.geometry` and :mod:`service.core.strata`, nothing higher.
 """
