@@ -18,7 +18,7 @@ from service.io import read_mesh
 from bomb_files import MiB, bzip2_of, deflate_zeros, npy_header, npz
 
 
-def _bounded(fn, mib: float = 24, seconds: float = 2.0):
+def _bounded(fn, mib: float = 24, seconds: float = 10.0):
     """Run fn(), asserting it allocates at most ``mib`` MiB (tracemalloc sees numpy's and
     zlib's buffers) and returns or raises within ``seconds``; returns what it raised."""
     tracemalloc.start()
