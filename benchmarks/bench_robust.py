@@ -17,7 +17,7 @@
    plain.
 
 Usage: python benchmarks/bench_robust.py [--database-url PATH] [--n 5,6] [--levels 0.005,0.01,0.02,0.05]
-       [--episodes 1000] [--quick] [--plans 100] [--seed 0]
+       [--episodes 1000] [--quick] [--plans 100] [--seed 0] [--perception P] [--replan always|deviation]
 (--quick: 100 episodes per row; n = 7 needs a store built with `clothstrata build --n-max 7`.)
 """
 
@@ -72,15 +72,18 @@ HEAD = (f"{'n':>2} {'level':>6} {'planner':>9} {'episodes':>8} {'success':>8} {'
         f"{'replans':>7} {'deviate':>7} {'p_step':>7} {'landed':>7} {'plan p50':>9}  failures")
 
 
-def closed_loop(svc: Service, ns, levels, episodes: int, seed: int) -> None:
-    print(f"closed loop: success within 2x the first plan's steps, {episodes} episodes per row, seed {seed}")
+def closed_loop(svc: Service, ns, levels, episodes: int, seed: int, perception: float | None = None,
+                replan: str = "always") -> None:
+    seen = "perception noise as the level" if perception is None else f"perception noise {perception * 100:g} %"
+    print(f"closed loop: success within 2x the first plan's steps, {episodes} episodes per row, seed {seed}, "
+          f"actuation noise the level, {seen}, re-plan {replan}")
     print(HEAD)
     print("-" * len(HEAD))
     for n in ns:
         for level in levels:
             for planner in PLANNERS:
                 t0 = time.perf_counter()
-                r = svc.episodes(n, episodes, level, planner, seed=seed)
+                r = svc.episodes(n, episodes, level, planner, seed=seed, perception=perception, replan=replan)
                 dt = time.perf_counter() - t0
                 fails = ", ".join(f"{k} {v}" for k, v in sorted(r["failures"].items())) or "-"
                 steps = f"{r['mean_steps']:6.2f}" if r["mean_steps"] is not None else f"{'-':>6}"
@@ -99,12 +102,17 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="100 episodes per row")
     ap.add_argument("--plans", type=int, default=100, help="queries of the one-plan timing (0: skip)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--perception", type=float, default=None,
+                    help="perception noise relative to the diagonal (default: the level; 0: seen exactly)")
+    ap.add_argument("--replan", default="always", choices=("always", "deviation"),
+                    help="plan again after every step, or only when the belief leaves the plan")
     args = ap.parse_args()
     svc = Service.from_store(store_url(args.database_url))
     ns = [int(v) for v in args.n.split(",")]
     if args.plans:
         one_plan(svc, 6, args.plans, args.seed)
-    closed_loop(svc, ns, [float(v) for v in args.levels.split(",")], 100 if args.quick else args.episodes, args.seed)
+    closed_loop(svc, ns, [float(v) for v in args.levels.split(",")], 100 if args.quick else args.episodes, args.seed,
+                args.perception, args.replan)
 
 
 if __name__ == "__main__":

@@ -138,8 +138,11 @@ class EpisodeOps(ServiceBase):
         return self.planner(n)  # PlanOps
 
     def episode(self, world: World, planner: str, samples: int = 1000, budget: float = 2.0,
-                seed: int = 0) -> Episode:
-        """Run one closed-loop episode in ``world`` with one of :data:`PLANNERS`."""
+                seed: int = 0, replan: str = "always") -> Episode:
+        """Run one closed-loop episode in ``world`` with one of :data:`PLANNERS`. ``replan``:
+        ``always`` plans again after every step; ``deviation`` keeps the current plan while the
+        believed stratum is the one it expects and its next ``to`` still has the planned signs
+        against the believed configuration (checked exactly), and plans again otherwise."""
         atlas = world.atlas
         n = atlas.n
         P = self._episode_planner(n)
@@ -149,15 +152,29 @@ class EpisodeOps(ServiceBase):
         targets = np.asarray(sorted(world.targets), dtype=np.int64)
         steps = plans = deviations = 0
         limit = None
+        pending, expect = [], None
         out = Episode(False, 0, 0, 0, 0, 0)
         while True:
             Y = world.observe()
-            Z, believed = believe(atlas, Y, factors, samples, seed + 7919 * plans)
+            Z, believed = believe(atlas, Y, factors, samples, seed + 7919 * (plans + steps))
             if believed in world.targets:
                 break
             if limit is not None and steps >= limit:
                 out.failure = "budget"
                 break
+            if replan == "deviation" and pending and believed == expect:
+                s, _ = pending.pop(0)
+                Wb = Z.copy()
+                Wb[s.move] = s.end
+                if encode(orientation_signs(Wb)) == s.code:  # the next step still does what it says
+                    out.p_steps.append(step_success(Wb, s.move, unc)[0])
+                    world.move(s.move, s.end)
+                    steps += 1
+                    landed = _landed(world.X, Wb, s.move)
+                    out.landed.append(landed)
+                    deviations += not landed
+                    expect = atlas.index_of(s.code)
+                    continue
             kwargs = {"uncertainty": unc}
             if planner == "robust" and unc.any:
                 kwargs["objective"] = "robust"
@@ -182,6 +199,8 @@ class EpisodeOps(ServiceBase):
             if limit is None:
                 out.first_length = len(plan.steps)
                 limit = max(1, int(np.ceil(budget * len(plan.steps))))
+            pending = list(zip(plan.steps[1:], plan.waypoints[1:]))
+            expect = atlas.index_of(plan.steps[0].code)
             s, W = plan.steps[0], plan.waypoints[0]
             p = plan.success[0][0] if plan.success else step_success(W, s.move, unc)[0]
             out.p_steps.append(p)
@@ -197,12 +216,14 @@ class EpisodeOps(ServiceBase):
 
     def episodes(self, n: int, episodes: int = 100, level: float = 0.01, planner: str = "robust", seed: int = 0,
                  perception: float | None = None, actuation: float | None = None, max_distance: int = 4,
-                 samples: int = 1000, budget: float = 2.0) -> dict:
+                 samples: int = 1000, budget: float = 2.0, replan: str = "always") -> dict:
         """``episodes`` seeded closed-loop episodes of random n-point instances (see the module
         docstring). ``level``: the perception and actuation standard deviations relative to each
         instance's bounding-box diagonal (``perception`` / ``actuation`` override either, also
-        relative). Returns the success rate, mean steps, re-plans and the mean predicted and
+        relative); ``replan``: ``always`` or ``deviation`` (see :meth:`episode`). Returns the success rate, mean steps, re-plans and the mean predicted and
         realised step success, with one record per episode under ``"episodes"``."""
+        if replan not in ("always", "deviation"):
+            raise InvalidInput(f"replan must be always or deviation; got {replan!r}")
         if planner not in PLANNERS:
             raise InvalidInput(f"planner must be one of {', '.join(PLANNERS)}; got {planner!r}")
         for name, v in (("level", level), ("perception", perception), ("actuation", actuation)):
@@ -219,10 +240,11 @@ class EpisodeOps(ServiceBase):
             X, t, d = random_instance(atlas, rng, max_distance)
             diag = _diag(X)
             world = World(X, frozenset([t]), atlas, rel_p * diag, rel_a * diag, rng)
-            ep = self.episode(world, planner, samples=samples, budget=budget, seed=int(rng.integers(1 << 31)))
+            ep = self.episode(world, planner, samples=samples, budget=budget, seed=int(rng.integers(1 << 31)),
+                              replan=replan)
             ep.distance = d
             records.append(ep)
-        return _summary(records, n, planner, rel_p, rel_a, budget)
+        return _summary(records, n, planner, rel_p, rel_a, budget, replan)
 
 
 def _diag(X) -> float:
@@ -237,7 +259,7 @@ def _landed(X_true: np.ndarray, W: np.ndarray, m: int) -> bool:
     return bool((orientation_signs(X_true)[inc] == orientation_signs(W)[inc]).all())
 
 
-def _summary(records, n, planner, rel_p, rel_a, budget) -> dict:
+def _summary(records, n, planner, rel_p, rel_a, budget, replan) -> dict:
     ok = [r for r in records if r.success]
     p_steps = [p for r in records for p in r.p_steps]
     landed = [x for r in records for x in r.landed]
@@ -252,6 +274,7 @@ def _summary(records, n, planner, rel_p, rel_a, budget) -> dict:
         "perception": rel_p,
         "actuation": rel_a,
         "budget": budget,
+        "replan": replan,
         "episodes": len(records),
         "success": len(ok) / len(records),
         "mean_steps": float(np.mean([r.steps for r in ok])) if ok else None,

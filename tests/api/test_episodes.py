@@ -36,6 +36,16 @@ def test_robust_steps_are_more_likely_than_plain_ones(svc):
     assert robust["success"] >= plain["success"]
 
 
+def test_replanning_only_on_deviation_keeps_the_plan(svc):
+    out = svc.episodes(5, episodes=5, level=0.0, planner="plain", seed=1, replan="deviation")
+    assert out["success"] == 1.0 and out["mean_replans"] == 0 and out["replan"] == "deviation"
+    noisy = svc.episodes(5, episodes=5, level=0.01, planner="robust", seed=3, replan="deviation")
+    for r in noisy["records"]:
+        assert r.steps <= r.budget and len(r.p_steps) == r.steps
+    with pytest.raises(InvalidInput, match="replan must be always or deviation"):
+        svc.episodes(5, 1, replan="never")
+
+
 def test_world_and_belief(svc):
     atlas = svc.atlas(5)
     rng = np.random.default_rng(0)
