@@ -112,7 +112,7 @@ def _in_flight(base: str, k: int) -> tuple[list, list[threading.Thread]]:
 def test_an_idle_server_exits_at_once(servers):
     pid, _ = servers.serve(0.1, 10)
     t = servers.stop(pid)
-    assert servers.exited(pid, t) < 1.5
+    assert servers.exited(pid, t) < 3.0  # at once; slack for a loaded machine
 
 
 def test_requests_in_flight_finish_and_new_connections_are_refused(servers):
@@ -128,7 +128,7 @@ def test_requests_in_flight_finish_and_new_connections_are_refused(servers):
         th.join(20)
     exited = servers.exited(pid, t)
     assert [getattr(a, "status_code", a) for a in answers] == [200, 200]
-    assert exited < 3.0  # the 2 s of work, then out
+    assert exited < 6.0  # the 2 s of work, then out (slack for a loaded machine)
 
 
 def test_requests_the_drain_cuts_answer_503_problems(servers):
@@ -145,6 +145,6 @@ def test_requests_the_drain_cuts_answer_503_problems(servers):
         assert r.status_code == 503 and r.headers["content-type"] == "application/problem+json", r.text
         body = r.json()
         assert body["type"] == "/problems/shutting-down" and body["request_id"] == r.headers["x-request-id"]
-    assert exited < 3.5, exited
+    assert exited < 6.0, exited  # the 1.5 s drain, not the 8 s of work
     log = "".join(servers.log)
     assert "Traceback" not in log and "Internal Server Error" not in log

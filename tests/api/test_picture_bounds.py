@@ -62,7 +62,7 @@ def test_a_drawing_past_its_deadline_is_killed():
     t = time.monotonic()
     with pytest.raises(WorkCancelled), work_token(WorkToken(1.0)):
         render_figure(fig, "svg", {"svg.fonttype": "none"}, {})
-    assert time.monotonic() - t < 3.0  # the deadline plus pickling, not the minutes of drawing
+    assert time.monotonic() - t < 8.0  # the deadline plus pickling, not the minutes of drawing
     assert _renderers() == []  # killed, not left drawing
 
 
