@@ -10,7 +10,8 @@ STORE is built with ``clothstrata build --n-max 8``. In one process:
    strongest plain baseline, the lowest of all 40,320 relabellings (``sn_label_codes``), side
    by side; their labels must agree;
 3. neighbours of random strata (each with its relabelled wall witnesses);
-4. shortest transitions between random strata by A* with the n = 7 restriction bound, and for
+4. shortest transitions between random strata by A* with the n = 6 pair bound (``PairBound``,
+   what the service uses) and, with ``--restriction``, the n = 7 restriction bound; for
    ``--bfs`` of them a bidirectional breadth-first search over the same implicit graph, whose
    length must equal A*'s.
 """
@@ -26,7 +27,9 @@ import numpy as np
 
 from service.core.geometry.orientation import integer_signs
 from service.core.geometry.signs import encode_many
-from service.core.graph.orbitgraph import OrbitGraph, RestrictionBound
+from service.core.graph.atlas import Atlas
+from service.core.graph.bounds import excess_table
+from service.core.graph.orbitgraph import OrbitGraph, PairBound, RestrictionBound
 from service.core.strata.relabel import sn_canonical
 from service.core.strata.symmetry import sn_label_codes
 from service.store.read import open_store
@@ -65,6 +68,7 @@ def main() -> None:
     ap.add_argument("--queries", type=int, default=200)
     ap.add_argument("--paths", type=int, default=20)
     ap.add_argument("--bfs", type=int, default=3)
+    ap.add_argument("--restriction", action="store_true", help="the n = 7 bound (a BFS of n = 7 per target)")
     args = ap.parse_args()
     rng = np.random.default_rng(8)
 
@@ -74,6 +78,7 @@ def main() -> None:
         o8 = store.load_orbits(8)
         t2 = time.perf_counter()
         s7 = store.load(7)
+        s6 = store.load(6)
     t3 = time.perf_counter()
     print(f"open + check {t1 - t0:.1f} s; n = 8 load and exact re-verification {t2 - t1:.1f} s; n = 7 load {t3 - t2:.1f} s")
     print(f"n = 8: {o8.n_orbits} orbits, {o8.n_strata} strata, {o8.n_adjacencies} adjacencies, degrees {o8.degree_set()}")
@@ -104,7 +109,11 @@ def main() -> None:
         ts.append(time.perf_counter() - a)
     print(f"neighbours: {_ms(ts)}")
 
-    bound = RestrictionBound(8, s7.codes, s7.edge_a, s7.edge_b, cache=16)
+    t = time.perf_counter()
+    bound = PairBound(8, s6.codes, excess_table(Atlas(s6)))
+    print(f"pair bound table {time.perf_counter() - t:.1f} s")
+    if args.restriction:
+        bound = RestrictionBound(8, s7.codes, s7.edge_a, s7.edge_b, cache=16)
     ts, lengths, expanded = [], [], []
     for k in range(args.paths):
         a, b = int(codes[2 * k % len(codes)]), int(codes[(2 * k + 1) % len(codes)])

@@ -10,7 +10,8 @@ from ..core.errors import (
     InvalidInput,
 )
 from ..core.graph.atlas import Atlas, NotAStratum, Path, alignment
-from ..core.graph.orbitgraph import RestrictionBound
+from ..core.graph.bounds import excess_table
+from ..core.graph.orbitgraph import PairBound, RestrictionBound
 from ..core.strata.model import Transported
 from .base import NotStored, ServiceBase
 
@@ -145,11 +146,20 @@ class TransitionOps(ServiceBase):
         }
 
     def _orbit_bound(self, n: int):
-        """The A* bound of n from the stored n - 1 (None: Hamming distance only)."""
+        """The A* bound of n: from the (n-2)-point restrictions and their excess table when n - 2
+        is stored (at n = 8 the n = 7 atlas already holds the n = 6 table), else from n - 1 by
+        a search per target, else None (Hamming distance only)."""
         cache = self.__dict__.setdefault("_orbit_bounds", {})
         if n not in cache:
-            sub = self.atlases.get(n - 1)
-            cache[n] = None if sub is None else RestrictionBound(n, sub.strat.codes, sub.strat.edge_a, sub.strat.edge_b)
+            pair, sub = self.atlases.get(n - 2), self.atlases.get(n - 1)
+            if pair is not None:
+                held = getattr(sub, "_bound", None)
+                excess = held.excess if held is not None and held.n == n - 1 else excess_table(pair)
+                cache[n] = PairBound(n, pair.strat.codes, excess)
+            elif sub is not None:
+                cache[n] = RestrictionBound(n, sub.strat.codes, sub.strat.edge_a, sub.strat.edge_b)
+            else:
+                cache[n] = None
         return cache[n]
 
     def _plan_link(self, source: Mapping, body: dict, kind, tgt_state, movable, n: int) -> dict | None:

@@ -42,7 +42,7 @@ from ..geometry.signs import decode_many, encode_many, triple_index, triples
 from ..strata.relabel import sn_canonical
 from ..strata.symmetry import action_table
 
-__all__ = ["OrbitGraph", "RestrictionBound", "bfs_distances"]
+__all__ = ["OrbitGraph", "RestrictionBound", "PairBound", "bfs_distances"]
 
 _FRAMES = 1 << 16
 
@@ -120,6 +120,46 @@ class RestrictionBound:
                 sub_ham = np.asarray([int(x ^ sub).bit_count() for x in c.tolist()], dtype=np.int64)
                 best = np.maximum(best, row[self._index(c)].astype(np.int64) - sub_ham)
             return ham + best
+
+        return h
+
+
+class PairBound:
+    """The same bound from the (n-2)-point restrictions (delete two points; the argument of the
+    module docstring applies unchanged, so it is consistent too), read from the excess table of
+    ``service.core.graph.bounds`` (one table lookup per pair: no search per target). Weaker than
+    :class:`RestrictionBound` but free after the table (at n = 8: the n = 6 table, 35 MB)."""
+
+    def __init__(self, n: int, sub_codes: np.ndarray, excess: np.ndarray):
+        self.n = n
+        self.codes = np.asarray(sub_codes, dtype=np.int64)
+        self.excess = excess
+        pos = triple_index(n)
+        self.keep = [
+            np.asarray(sorted(pos[t] for t in combinations([x for x in range(n) if x not in pair], 3)), dtype=np.intp)
+            for pair in combinations(range(n), 2)
+        ]
+
+    def _index(self, sub: np.ndarray) -> np.ndarray:
+        j = np.minimum(np.searchsorted(self.codes, sub), self.codes.size - 1)
+        if not (self.codes[j] == sub).all():
+            raise InvalidInput(f"a restriction is no stratum of {self.n - 2} points")
+        return j
+
+    def for_target(self, target: int):
+        n = self.n
+        t_signs = decode_many(np.asarray([target], dtype=np.int64), n)[0]
+        ys = [int(self._index(encode_many(t_signs[k][None]))[0]) for k in self.keep]
+        cols = [(self.excess[y >> 2], 2 * (y & 3)) for y in ys]
+
+        def h(codes) -> np.ndarray:
+            codes = np.asarray(codes, dtype=np.int64)
+            s = decode_many(codes, n)
+            ham = np.asarray([int(c ^ target).bit_count() for c in codes.tolist()], dtype=np.int64)
+            best = np.zeros(codes.size, dtype=np.int64)
+            for k, (col, sh) in zip(self.keep, cols):
+                best = np.maximum(best, (col[self._index(encode_many(s[:, k]))] >> sh) & 3)
+            return ham + 2 * best
 
         return h
 

@@ -60,3 +60,20 @@ def test_the_bound_is_below_bfs_and_astar_finds_bfs_lengths(six):
             path, _ = g.shortest_path(int(flat.codes[s]), int(flat.codes[t]), bound)
             assert len(path) - 1 == exact[s]
             assert all(int(b) in g.neighbour_codes(a).tolist() for a, b in zip(path, path[1:]))
+
+
+def test_the_pair_bound_is_consistent_and_astar_with_it_is_exact(six):
+    from service.core.graph.atlas import Atlas
+    from service.core.graph.bounds import excess_table
+    from service.core.graph.orbitgraph import PairBound
+
+    flat, g, _ = six
+    four = build_stratification(4)
+    bound = PairBound(6, four.codes, excess_table(Atlas(four)))
+    rng = np.random.default_rng(2)
+    for t in rng.choice(flat.n_strata, 3, replace=False).tolist():
+        exact = bfs_distances(flat.codes, flat.edge_a, flat.edge_b, t)
+        h = bound.for_target(int(flat.codes[t]))(flat.codes)
+        assert (h <= exact).all() and h[t] == 0 and (np.abs(h[flat.edge_a] - h[flat.edge_b]) <= 1).all()
+        for s in rng.choice(flat.n_strata, 4, replace=False).tolist():
+            assert len(g.shortest_path(int(flat.codes[s]), int(flat.codes[t]), bound)[0]) - 1 == exact[s]
