@@ -17,6 +17,7 @@ import shutil
 from pathlib import Path
 
 import pytest
+from skipreport import pytest_terminal_summary  # noqa: F401 - the loud list of skipped tests at the end of a run
 
 
 @pytest.fixture(autouse=True, scope="session")

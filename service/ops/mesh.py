@@ -51,6 +51,13 @@ class MeshOps(ServiceBase):
         v = rows_to_points(v.astype(np.float64, copy=False), row_format)
         if v.ndim != 2:
             raise InvalidInput(f"vertices must be a list of [x, y] or [x, y, z]; got shape {list(v.shape)}")
+        bad = np.flatnonzero(~np.isfinite(v).all(axis=1))
+        if bad.size:  # name the vertex, whatever file or body it came from (as a JSON body's errors do)
+            raise InvalidInput(
+                f"vertex {int(bad[0])} (0-based) is not finite: {v[bad[0]].tolist()}"
+                + (f" ({bad.size} vertices are not, the first shown)" if bad.size > 1 else "")
+                + "; every coordinate must be a finite number (no NaN or infinity)"
+            )
         if v.shape[0] > self.limits.max_vertices:
             raise PayloadTooLarge(f"a mesh has at most {self.limits.max_vertices} vertices; got {v.shape[0]} "
                                   f"(the server's setting CLOTHSTRATA_MAX_VERTICES; /v1/meta lists the limits)")

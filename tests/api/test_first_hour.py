@@ -205,3 +205,20 @@ def test_tolerance_means_the_same_in_any_unit(client, unit):
     assert hidden["degenerate"] == [[1, 2, 5]]
     mesh = client.post("/v1/mesh/distribution", json={"vertices": cloth.tolist(), "corners": [0, 1, 2, 3], "tolerance": 1e-3}).json()
     assert mesh["on_wall"] == [4]
+
+
+@pytest.mark.parametrize("fmt", ["obj", "npz", "npy"])
+def test_a_nan_in_a_mesh_file_names_the_vertex(client, fmt):
+    import io
+
+    v = np.array([line.split()[1:] for line in _grid_obj().decode().splitlines() if line.startswith("v ")], dtype=float)
+    v[9, 1] = np.nan
+    if fmt == "obj":
+        data = "".join(f"v {x} {y} {z}\n" for x, y, z in v).encode()
+    else:
+        buf = io.BytesIO()
+        np.savez(buf, vertices=v) if fmt == "npz" else np.save(buf, v)
+        data = buf.getvalue()
+    r = client.post("/v1/mesh/distribution/file", files={"file": (f"cloth.{fmt}", data)}, data={"corners": "0,6,34,28"})
+    assert r.status_code == 422
+    assert r.json()["detail"].startswith("vertex 9 (0-based) is not finite: [0.2, nan, 0.0]")
