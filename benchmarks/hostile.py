@@ -69,10 +69,13 @@ def _stat(pids: list[int]) -> tuple[float, int]:
 
 
 class Watch:
-    """CPU and peak RSS of the server's process tree while a block runs."""
+    """CPU and peak RSS of the server's process tree while a block runs, and the slowest
+    ``/livez`` answer meanwhile (one probe every 50 ms from another connection)."""
 
-    def __init__(self, pid: int):
+    def __init__(self, pid: int, base: str):
         self.pid = pid
+        self.base = base
+        self.livez = 0.0
 
     def __enter__(self):
         self.pids = _tree(self.pid)
@@ -81,6 +84,8 @@ class Watch:
         self.stop = threading.Event()
         self.thread = threading.Thread(target=self._sample, daemon=True)
         self.thread.start()
+        self.prober = threading.Thread(target=self._probe, daemon=True)
+        self.prober.start()
         self.t0 = time.monotonic()
         return self
 
@@ -92,10 +97,18 @@ class Watch:
                 self.pids = _tree(self.pid)  # renderers come and go
             self.peak = max(self.peak, _stat(self.pids)[1])
 
+    def _probe(self):
+        with httpx.Client(base_url=self.base, timeout=30) as c:
+            while not self.stop.wait(0.05):
+                t = time.monotonic()
+                c.get("/livez")
+                self.livez = max(self.livez, time.monotonic() - t)
+
     def __exit__(self, *exc):
         self.wall = time.monotonic() - self.t0
         self.stop.set()
         self.thread.join()
+        self.prober.join()
         pids = _tree(self.pid)
         cpu1, self.rss1 = _stat(sorted(set(pids) | set(self.pids)))
         self.cpu = cpu1 - self.cpu0
@@ -249,14 +262,14 @@ def main() -> None:
         httpx.post(base + "/v1/pictures/zones", json=_grid(5), timeout=120)  # the first renderer starts
         _, rss = _stat(_tree(proc.pid))
         print(f"resting RSS {rss / MiB:.0f} MB\n")
-        print(f"  {'scenario':50s} {'status':>6s} {'wall s':>7s} {'CPU s':>6s} {'peak MB':>8s} {'after MB':>8s}  answer")
+        print(f"  {'scenario':50s} {'status':>6s} {'wall s':>7s} {'CPU s':>6s} {'peak MB':>8s} {'after MB':>8s} {'livez ms':>8s}  answer")
         with httpx.Client(base_url=base, timeout=120) as c:
             for name, req, data in scenarios():
                 url = req.pop("url")
-                with Watch(proc.pid) as w:
+                with Watch(proc.pid, base) as w:
                     r = c.post(url, **req)
                 body = r.json().get("detail", "")[:60] if r.headers.get("content-type", "").endswith("json") and r.status_code >= 400 else f"{len(r.content) / MiB:.2f} MB"
-                print(f"  {name:50s} {r.status_code:6d} {w.wall:7.2f} {w.cpu:6.2f} {w.peak / MiB:8.0f} {w.rss1 / MiB:8.0f}  {body}",
+                print(f"  {name:50s} {r.status_code:6d} {w.wall:7.2f} {w.cpu:6.2f} {w.peak / MiB:8.0f} {w.rss1 / MiB:8.0f} {w.livez * 1000:8.0f}  {body}",
                       flush=True)
                 if data is not None and not args.no_baseline:
                     cpu, peak, out = _baseline(data)
