@@ -123,6 +123,8 @@ class ClothSim:
         #: called after every step with this ClothSim (e.g. to record frames), or None
         self.observer: Callable[["ClothSim"], None] | None = None
         self._bad = int(mujoco.mjtWarning.mjWARN_BADQACC)
+        self._noslip_moving = int(self.params.noslip_iterations) if self.params.noslip_while_moving else 0
+        m.opt.noslip_iterations = self._noslip_moving
 
     # -- pose ---------------------------------------------------------------------------------
     @property
@@ -222,7 +224,7 @@ class ClothSim:
         try:
             return self._settle(budget - first)
         finally:
-            self.model.opt.noslip_iterations = 0
+            self.model.opt.noslip_iterations = self._noslip_moving
 
     def _settle(self, budget: float) -> bool:
         p = self.params

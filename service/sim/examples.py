@@ -14,7 +14,10 @@ z = 0 (vertex centres one flex radius above it), each pose as ``<name>.npz`` (``
 - ``crumple``: the ``crumple`` scenario's episode of seed 0.
 
 Every pose must have settled; the run fails otherwise. The result depends on the MuJoCo
-version and parameters (the defaults), which the run prints.
+version and on the parameters, :data:`EXAMPLE_PARAMS`: the defaults except ``speed`` 0.5 m/s
+and the no-slip friction pass all the time (``noslip_after`` 0, ``noslip_while_moving``), the
+defaults when the committed poses were made, kept so that the script makes those very files
+again.
 """
 
 from __future__ import annotations
@@ -30,14 +33,17 @@ from .mesh import grid_cloth
 from .params import SimParams
 from .scenarios import run_episode
 
-__all__ = ["example_poses", "write_npz", "write_obj", "main"]
+__all__ = ["EXAMPLE_PARAMS", "example_poses", "write_npz", "write_obj", "main"]
+
+#: the parameters of the committed example poses
+EXAMPLE_PARAMS = SimParams(speed=0.5, noslip_after=0.0, noslip_while_moving=True)
 
 OBJ = ("flat", "corner_fold_1", "corner_fold_2", "half_fold")
 
 
 def example_poses(params: SimParams | None = None) -> dict[str, np.ndarray]:
     """name -> vertices (V,3) of every example pose (see the module docstring)."""
-    p = params or SimParams()
+    p = params or EXAMPLE_PARAMS
     g = grid_cloth()
     radius = p.material.thickness / 2
     sim = ClothSim(g.rest_vertices, g.faces, p)
@@ -89,7 +95,7 @@ def main(argv: list[str] | None = None) -> None:
         if name in OBJ:
             write_obj(out / f"{name}.obj", v)
         print(f"{name}: z {v[:, 2].min():.4f}..{v[:, 2].max():.4f}")
-    print(f"mujoco {mujoco_version()}, default SimParams")
+    print(f"mujoco {mujoco_version()}, {EXAMPLE_PARAMS}")
 
 
 if __name__ == "__main__":

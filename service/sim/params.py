@@ -66,7 +66,8 @@ class SimParams:
     - ``noslip_iterations``: MuJoCo's no-slip friction pass (default 3), used only when a
       cloth is still moving ``noslip_after`` (0.5) simulated seconds into settling: without it
       soft friction lets a heap creep for seconds and many drops never settle; with it a
-      step costs up to 20 times more on a folded cloth, so it is off while grasps move.
+      step costs up to 20 times more on a folded cloth, so it is off while grasps move
+      (unless ``noslip_while_moving``, default False).
     - ``lift_height``: least height in m a carried vertex is lifted over its straight path
       (default 0.05); the arc is at least ``lift_ratio`` (0.5) of the distance carried high,
       so a corner fold's corner moves on about the semicircle of the ideal fold.
@@ -86,6 +87,7 @@ class SimParams:
     solver_iterations: int = 100
     noslip_iterations: int = 3
     noslip_after: float = 0.5
+    noslip_while_moving: bool = False
     lift_height: float = 0.05
     lift_ratio: float = 0.5
     speed: float = 1.0
