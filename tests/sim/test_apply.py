@@ -164,3 +164,17 @@ def test_a_second_fold_lands_on_top_of_the_first():
     p1, p3 = second.vertices[SMALL.corners[[0, 2]]]
     assert np.linalg.norm(p3[:2]) < 0.02 and np.linalg.norm(p1[:2]) < 0.03
     assert p3[2] > p1[2] + 0.002  # the second corner lies over the first
+
+
+def test_smoke_a_corner_fold_of_the_629_vertex_cloth():
+    """The full-size cloth (about 2 s of CPU): near the ideal corner fold, edges at rest length."""
+    g = grid_cloth()
+    r = apply_mujoco(g.rest_vertices, g.faces, None, g.corners, {"type": "corner-fold", "corner": 1, "to": [0.0, 0.0]})
+    assert r.settled and r.info["steps"] < 2000
+    assert np.linalg.norm(r.vertices[0, :2]) < 0.01
+    assert edge_strain(r.vertices, g.rest_vertices, g.faces) < 0.01
+    # the ideal fold: reflect across the perpendicular bisector of p1 -> (0, 0)
+    n = -g.rest_vertices[0, :2] / np.linalg.norm(g.rest_vertices[0, :2])
+    s = (g.rest_vertices[:, :2] - g.rest_vertices[0, :2] / 2) @ n
+    ideal = g.rest_vertices[:, :2] - 2 * np.minimum(s, 0)[:, None] * n
+    assert np.linalg.norm(r.vertices[:, :2] - ideal, axis=1).mean() < 0.003
