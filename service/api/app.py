@@ -30,7 +30,7 @@ from ..ops.render import shutdown_renderers
 from . import drain
 from .budget import COSTS, check_budget
 from .deps import StoreState
-from .docs import install_docs
+from .docs import install_docs, install_guide
 from .middleware import ApiKeyGate, FastPath, RequestContext
 from .offload import BodyGate, WorkPool, run_sync
 from .openapi import openapi_schema, operation_id
@@ -126,6 +126,7 @@ def create_app(settings: Settings | None = None, service: Service | None = None)
         budgeted = any(getattr(r, "path", None) in COSTS for r in router.routes)
         app.include_router(router, dependencies=[Depends(check_budget)] if budgeted else None)
     install_docs(app)
+    install_guide(app)  # the documentation site at /guide, once scripts/docs has built it
     # added innermost first: RequestContext ends up outermost
     app.add_middleware(FastPath, routes={"/v1/classify": partial(classify.fast_answer, app.state)})
     app.add_middleware(

@@ -22,7 +22,7 @@ from .problems import problem_response
 
 log = logging.getLogger("clothstrata.api")
 
-__all__ = ["install_docs", "redoc_offline", "ASSETS", "STATIC_URL", "REDOC_CDN_LOGO"]
+__all__ = ["install_docs", "install_guide", "GUIDE_DIR", "GUIDE_ENV", "redoc_offline", "ASSETS", "STATIC_URL", "REDOC_CDN_LOGO"]
 
 STATIC_URL = "/static/docs"
 ASSETS = ("swagger-ui-bundle.js", "swagger-ui.css", "redoc.standalone.js", "favicon.png")
@@ -104,3 +104,26 @@ def install_docs(app: FastAPI, docs_url: str = "/docs", redoc_url: str = "/redoc
             redoc_favicon_url=f"{root}{STATIC_URL}/favicon.png",
             with_google_fonts=False,
         )
+
+
+#: where ``scripts/docs`` builds the documentation site in a source checkout
+GUIDE_DIR = Path(__file__).resolve().parents[2] / "site"
+GUIDE_ENV = "CLOTHSTRATA_GUIDE_DIR"
+
+
+def install_guide(app: FastAPI, directory: Path | None = None) -> bool:
+    """Serve the built documentation site (``scripts/docs``) at ``/guide``, when it exists:
+    ``$CLOTHSTRATA_GUIDE_DIR``, else ``site/`` of the source checkout. Static files only, open
+    like ``/docs``; without a built site ``/guide`` is simply not there (404)."""
+    import os
+
+    directory = Path(directory or os.environ.get(GUIDE_ENV) or GUIDE_DIR)
+    if not (directory / "index.html").is_file():
+        return False
+
+    @app.get("/guide", include_in_schema=False)
+    async def guide(request: Request) -> RedirectResponse:
+        return RedirectResponse(f"{request.scope.get('root_path', '')}/guide/", status_code=307)
+
+    app.mount("/guide", StaticFiles(directory=directory, html=True), name="guide")
+    return True

@@ -54,8 +54,8 @@ _CSP_HTML = (
 )
 
 #: paths that never need an API key: the probes and the documentation
-OPEN_PATHS = ("/livez", "/readyz", "/docs", "/redoc", "/openapi.json", "/problems")
-_OPEN_PREFIXES = ("/static/", "/docs/", "/problems/")
+OPEN_PATHS = ("/livez", "/readyz", "/docs", "/redoc", "/openapi.json", "/problems", "/guide")
+_OPEN_PREFIXES = ("/static/", "/docs/", "/problems/", "/guide/")
 
 
 class RequestContext:
