@@ -82,3 +82,12 @@ def test_every_command_is_in_the_synopses():
     for name in commands:
         assert f"clothstrata {name} " in service.cli.__doc__, name
         assert f"clothstrata {name} " in synopsis, name
+
+
+def test_the_readme_stays_a_short_guide():
+    """The README is what it is, the two commands, a quick start and links (about 200 lines);
+    everything else belongs on a page of docs/."""
+    lines = (ROOT / "README.md").read_text().splitlines()
+    assert len(lines) <= 220, f"README.md has {len(lines)} lines: move the details to a page of docs/ and link it"
+    for heading in ("## Two commands", "## Quick start", "## Where to read on"):
+        assert heading in lines, heading
