@@ -17,7 +17,7 @@
    plain.
 
 Usage: python benchmarks/bench_robust.py [--database-url PATH] [--n 5,6] [--levels 0.005,0.01,0.02,0.05]
-       [--episodes 1000] [--quick] [--plans 100] [--seed 0] [--perception P] [--replan always|deviation]
+       [--episodes 1000] [--quick] [--plans 100] [--seed 0] [--perception P] [--replan always|deviation] [--planners robust,...]
 (--quick: 100 episodes per row; n = 7 needs a store built with `clothstrata build --n-max 7`.)
 """
 
@@ -73,7 +73,7 @@ HEAD = (f"{'n':>2} {'level':>6} {'planner':>9} {'episodes':>8} {'success':>8} {'
 
 
 def closed_loop(svc: Service, ns, levels, episodes: int, seed: int, perception: float | None = None,
-                replan: str = "always") -> None:
+                replan: str = "always", planners=PLANNERS) -> None:
     seen = "perception noise as the level" if perception is None else f"perception noise {perception * 100:g} %"
     print(f"closed loop: success within 2x the first plan's steps, {episodes} episodes per row, seed {seed}, "
           f"actuation noise the level, {seen}, re-plan {replan}")
@@ -81,7 +81,7 @@ def closed_loop(svc: Service, ns, levels, episodes: int, seed: int, perception: 
     print("-" * len(HEAD))
     for n in ns:
         for level in levels:
-            for planner in PLANNERS:
+            for planner in planners:
                 t0 = time.perf_counter()
                 r = svc.episodes(n, episodes, level, planner, seed=seed, perception=perception, replan=replan)
                 dt = time.perf_counter() - t0
@@ -106,13 +106,14 @@ def main() -> None:
                     help="perception noise relative to the diagonal (default: the level; 0: seen exactly)")
     ap.add_argument("--replan", default="always", choices=("always", "deviation"),
                     help="plan again after every step, or only when the belief leaves the plan")
+    ap.add_argument("--planners", default=",".join(PLANNERS), help="which of plain, clearance, robust")
     args = ap.parse_args()
     svc = Service.from_store(store_url(args.database_url))
     ns = [int(v) for v in args.n.split(",")]
     if args.plans:
         one_plan(svc, 6, args.plans, args.seed)
     closed_loop(svc, ns, [float(v) for v in args.levels.split(",")], 100 if args.quick else args.episodes, args.seed,
-                args.perception, args.replan)
+                args.perception, args.replan, [p for p in args.planners.split(",") if p])
 
 
 if __name__ == "__main__":
