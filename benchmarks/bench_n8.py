@@ -11,9 +11,10 @@ STORE is built with ``clothstrata build --n-max 8``. In one process:
    by side; their labels must agree;
 3. neighbours of random strata (each with its relabelled wall witnesses);
 4. shortest transitions between random strata by A* with the n = 6 pair bound (``PairBound``,
-   what the service uses) and, with ``--restriction``, the n = 7 restriction bound; for
-   ``--bfs`` of them a bidirectional breadth-first search over the same implicit graph, whose
-   length must equal A*'s.
+   what the service uses) and, with ``--restriction``, the n = 7 restriction bound; then, for
+   ``--bfs`` pairs a random walk of ``--walk`` crossings apart (random pairs are too far apart
+   for it), a bidirectional breadth-first search over the same implicit graph, whose length
+   must equal A*'s.
 """
 
 from __future__ import annotations
@@ -67,7 +68,8 @@ def main() -> None:
     ap.add_argument("--database-url", required=True)
     ap.add_argument("--queries", type=int, default=200)
     ap.add_argument("--paths", type=int, default=20)
-    ap.add_argument("--bfs", type=int, default=3)
+    ap.add_argument("--bfs", type=int, default=5, help="pairs checked against a bidirectional BFS")
+    ap.add_argument("--walk", type=int, default=10, help="random-walk length between the checked pairs")
     ap.add_argument("--restriction", action="store_true", help="the n = 7 bound (a BFS of n = 7 per target)")
     args = ap.parse_args()
     rng = np.random.default_rng(8)
@@ -122,14 +124,23 @@ def main() -> None:
         ts.append(time.perf_counter() - t)
         lengths.append(len(path) - 1)
         expanded.append(e)
-        if k < args.bfs:
-            t = time.perf_counter()
-            d = bidirectional(graph, a, b)
-            print(f"  path {k}: A* {len(path) - 1} crossings ({e} expanded, {ts[-1]:.2f} s); "
-                  f"bidirectional BFS {d} ({time.perf_counter() - t:.1f} s)")
-            assert d == len(path) - 1
-    print(f"shortest transitions: {_ms(ts)}; lengths median {statistics.median(lengths)}, "
+    print(f"shortest transitions between random strata: {_ms(ts)}; lengths median {statistics.median(lengths)}, "
           f"expanded median {statistics.median(expanded)}")
+    # random pairs are ~32 crossings apart: beyond a bidirectional BFS (about 10^8 strata a side);
+    # the check runs on pairs a random walk of --walk crossings apart
+    for k in range(args.bfs):
+        a = int(codes[k % len(codes)])
+        b = a
+        for _ in range(args.walk):
+            nb = graph.neighbour_codes(b)
+            b = int(nb[rng.integers(len(nb))])
+        t = time.perf_counter()
+        path, e = graph.shortest_path(a, b, bound)
+        t1 = time.perf_counter()
+        d = bidirectional(graph, a, b)
+        print(f"  pair {k}: A* {len(path) - 1} crossings ({e} expanded, {t1 - t:.2f} s); "
+              f"bidirectional BFS {d} ({time.perf_counter() - t1:.1f} s)")
+        assert d == len(path) - 1
     print(f"peak RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
 
 
