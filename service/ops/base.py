@@ -152,7 +152,7 @@ class ServiceBase:
             "degree": st["degree"],
             "internal": bool(internal_mask(np.asarray([code], dtype=np.int64), n)[0]),
             "witness": st["witness"].tolist(),
-            "states": {"sn": self._signs(st["label"], n)},
+            "states": {"sn": self._signs(st["label"], n), "cyclic": self._signs(st["cyclic"], n)},
             "orbit": {
                 "label": self._signs(st["label"], n),
                 "relabelling": [x + 1 for x in st["perm"]],

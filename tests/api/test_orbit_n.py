@@ -38,6 +38,7 @@ def test_stratum_and_neighbours_match_the_flat_store(osvc, svc):
         for key in ("n", "signs", "minus_count", "degree", "internal"):
             assert a[key] == b[key], key
         assert a["states"]["sn"] == b["states"]["sn"] == a["orbit"]["label"]
+        assert a["states"]["cyclic"] == b["states"]["cyclic"]
         assert to_string(integer_signs(np.asarray(a["witness"])[None])[0]) == signs
         assert a["orbit"]["size"] * a["orbit"]["stabiliser_order"] == 720
         na, nb = osvc.neighbors(signs)["neighbors"], svc.neighbors(signs)["neighbors"]

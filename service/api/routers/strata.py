@@ -50,7 +50,7 @@ def _lookup(call, signs: str):
         "impossible; an n the store does not hold is 404.\n\n"
         "n = 8 (a store built with `clothstrata build --n-max 8`) is held by its S_n orbits: the "
         "answer adds `orbit` (its lowest member, the relabelling to it, the stabiliser's order and "
-        "the orbit's size); the witness is the orbit's, relabelled; `states` has the S_n-state."
+        "the orbit's size); the witness is the orbit's, relabelled; `states` has the S_n-state and the cyclic state."
     ),
     responses=responses(
         404, 422, 503,

@@ -31,7 +31,7 @@ class Stratum(BaseModel):
 
 
 class OrbitStratum(Stratum):
-    """A stratum of an n held by its S_n orbits (n = 8): ``states`` has the S_n-state only."""
+    """A stratum of an n held by its S_n orbits (n = 8): ``states`` has the S_n and cyclic states."""
 
     orbit: OrbitInfo = Field(description="the stratum's S_n orbit and the relabelling to its lowest member")
 

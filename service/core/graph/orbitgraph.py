@@ -210,7 +210,9 @@ class OrbitGraph:
         and a witness (the representative's, relabelled by g^-1; exact)."""
         o, g = self.frame(code)
         ginv = np.argsort(g)
+        signs = decode_many(np.asarray([code], dtype=np.int64), self.n)[0]
         return {
+            "cyclic": self.cyclic_label(signs),
             "code": int(code),
             "orbit": o,
             "label": int(self.s.labels[o]),
@@ -220,6 +222,17 @@ class OrbitGraph:
             "degree": int(self.s.degree[o]),
             "witness": np.asarray(self.s.witness[o])[ginv],
         }
+
+    def cyclic_label(self, signs: np.ndarray) -> int:
+        """The stratum's cyclic state (appendix C): the lowest of its n rotations p_i -> p_(i+k),
+        an orbit of a subgroup, had from the stratum alone."""
+        n = self.n
+        best = None
+        for k in range(n):
+            src, sgn = action_table(tuple((i + k) % n for i in range(n)))
+            c = int(encode_many((signs[src] * sgn)[None])[0])
+            best = c if best is None or c < best else best
+        return best
 
     def _mapped(self, code: int):
         o, g = self.frame(code)

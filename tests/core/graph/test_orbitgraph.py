@@ -34,6 +34,7 @@ def test_neighbours_are_the_flat_adjacencies_with_exact_walls(six):
         st = g.stratum(code)
         assert int(encode_many(integer_signs(st["witness"][None]))[0]) == code
         assert st["label"] == int(flat.states["sn"][i]) and st["degree"] == len(nb)
+        assert st["cyclic"] == int(flat.states["cyclic"][i])
 
 
 def test_classify_and_bad_codes(six):
