@@ -88,7 +88,7 @@ def n7_orbits():
 @pytest.fixture(scope="session")
 def n7_pool(n7_orbits):
     """Realisations of every S_7 orbit representative, grown from n = 6 (as the build does)."""
-    from service.core import stratify
+    from service.core.build import stratify
 
     codes, rep, perm = n7_orbits
     return stratify._pool(codes, 7, rep, perm, 0, None)

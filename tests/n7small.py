@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from service.core import stratify
-from service.core.stratify import certified_edges
+from service.core.build import stratify
+from service.core.build.stratify import certified_edges
 from service.core.graph.distances import distance_table
 from service.core.strata.enumerate import flip_candidates
 from service.core.strata.model import Stratification, Transported

@@ -10,7 +10,8 @@ ones before it, never upwards (``tests/test_architecture.py`` holds it to that):
 - :mod:`~service.core.motion`: one-point motion plans and their exact verifier;
 - :mod:`~service.core.perception` and :mod:`~service.core.mesh`: noise, trajectories, meshes
   (above geometry and strata, beside graph);
-- :mod:`~service.core.stratify`: the build, which composes strata, graph and cells.
+- :mod:`~service.core.build`: the build, which composes strata, graph and cells (flat, or by
+  orbits).
 
 The modules of the flat layout before this grouping (``service.core.orientation``,
 ``service.core.mesh`` as a module, ...) stay importable under their old names for one release,
@@ -36,7 +37,7 @@ MOVED = {
     "plan": "motion.plan", "plansearch": "motion.plansearch", "planverify": "motion.planverify",
     "movecells": "motion.movecells", "noise": "perception.noise",
     "trajectory": "perception.trajectory", "mesh_topology": "mesh.topology",
-    "mesh_subsets": "mesh.subsets",
+    "mesh_subsets": "mesh.subsets", "stratify": "build.stratify", "orbitstratify": "build.orbits",
 }
 # ``service.core.graph`` and ``service.core.mesh`` are packages now; their old modules'
 # names live on as attributes of the packages (``graph.Atlas``, ``mesh.vertex_signs``), all but

@@ -15,7 +15,7 @@ __all__ = ["MetaOps"]
 class MetaOps(ServiceBase):
     def meta(self) -> dict:
         """Version, the store's build_info, the reproduced tables and the request limits."""
-        from ..core.stratify import PAPER_TABLE1, PAPER_TABLE2
+        from ..core.build.stratify import PAPER_TABLE1, PAPER_TABLE2
 
         tables = {}
         for n, atlas in self.atlases.items():

@@ -104,7 +104,7 @@ def compute_stratifications(
     ``WitnessError`` if a witness does not re-check.
     """
     _check_parameters(n_max, mode)
-    from service.core.stratify import build_stratification
+    from service.core.build.stratify import build_stratification
 
     progress = progress or _noop
     strats: dict[int, Stratification] = {}
@@ -122,8 +122,8 @@ def compute_stratifications(
 
 def compute_orbit_stratifications(n_max: int = 8, progress: Progress | None = None) -> tuple[dict, dict[str, float]]:
     """The n beyond ``FLAT_N_MAX`` up to n_max, each held by its S_n orbits and verified
-    (``service.core.orbitstratify``): ``({n: OrbitStratification}, {"build_n<n>": s})``."""
-    from service.core.orbitstratify import build_orbit_stratification
+    (``service.core.build.orbits``): ``({n: OrbitStratification}, {"build_n<n>": s})``."""
+    from service.core.build.orbits import build_orbit_stratification
 
     progress = progress or _noop
     out, timings = {}, {}
@@ -181,7 +181,7 @@ def _missed_dir(url: str, missed_dir) -> Path:
 
 
 def _paper_tables() -> tuple[dict, dict]:
-    from service.core.stratify import PAPER_TABLE1, PAPER_TABLE2
+    from service.core.build.stratify import PAPER_TABLE1, PAPER_TABLE2
 
     t1 = {
         str(n): {"strata": a, "adjacencies": b, "degree_set": list(d)}

@@ -89,7 +89,7 @@ def canonical(s: Stratification) -> Stratification:
 
 def is_compact(s: Stratification) -> bool:
     """Whether s is stored compactly: when its witnesses are held per orbit (by default from
-    n = 7 on, ``service.core.stratify.COMPACT_N``; see ``service.store.models``)."""
+    n = 7 on, ``service.core.build.stratify.COMPACT_N``; see ``service.store.models``)."""
     return isinstance(s.witnesses, Transported)
 
 
@@ -199,7 +199,7 @@ def content_rows(strats: dict[int, Stratification], orbit_strats: dict | None = 
     """(table name, chunk of row tuples in ``CONTENT_TABLES`` column order) for every content
     table, in canonical (primary key) order: the order the content sha256 is computed in.
 
-    ``orbit_strats`` ({n: :class:`~service.core.orbitstratify.OrbitStratification`}, n above
+    ``orbit_strats`` ({n: :class:`~service.core.build.orbits.OrbitStratification`}, n above
     every n of ``strats``) are stored as ``arrays`` rows named ``orbit:<name>`` only."""
     strats = {n: canonical(strats[n]) for n in sorted(strats)}
     orbit_strats = dict(sorted((orbit_strats or {}).items()))

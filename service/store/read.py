@@ -246,11 +246,11 @@ class StoreReader(CompactReads):
         return [int(n) for n in self._info["parameters"].get("orbit_n_values", [])]
 
     def load_orbits(self, n: int, complete: bool = True):
-        """The :class:`~service.core.orbitstratify.OrbitStratification` of n, re-verified exactly
+        """The :class:`~service.core.build.orbits.OrbitStratification` of n, re-verified exactly
         (every witness, wall, relabelling and both counts; with ``complete`` also the orbit list
         re-derived from n - 1) the first time it is loaded."""
         from service.core.errors import WitnessError
-        from service.core.orbitstratify import OrbitStratification, verify_orbit_stratification
+        from service.core.build.orbits import OrbitStratification, verify_orbit_stratification
 
         from .content import ORBIT_PREFIX
 

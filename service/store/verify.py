@@ -18,7 +18,7 @@ def check_witnesses(s: Stratification) -> None:
     other sign as in both strata, which differ in exactly that sign, and its ``middle`` point
     strictly between the other two). Raises BuildError."""
     from service.core.errors import WitnessError
-    from service.core.stratify import verify_stratification
+    from service.core.build.stratify import verify_stratification
 
     try:
         verify_stratification(s)

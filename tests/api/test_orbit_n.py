@@ -8,7 +8,7 @@ from fastapi.testclient import TestClient
 from service.api import Settings, create_app
 from service.core.geometry.orientation import integer_signs
 from service.core.geometry.signs import from_string, to_string
-from service.core.orbitstratify import build_orbit_stratification
+from service.core.build.orbits import build_orbit_stratification
 from service.ops import Service
 
 

@@ -250,7 +250,7 @@ def test_a_bad_wall_witness_is_refused(stratifications_n5, tmp_path):
 
 
 def test_the_core_verifier_runs_before_writing(monkeypatch, tmp_path):
-    import service.core.stratify as stratify
+    import service.core.build.stratify as stratify
 
     def fail(s):
         raise WitnessError(f"n={s.n}: injected")

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from service.core.strata.model import Transported
-from service.core.stratify import build_stratification
+from service.core.build.stratify import build_stratification
 from service.store.errors import StoreUnavailable
 from service.store.read import open_store
 from service.store.verify import first_difference

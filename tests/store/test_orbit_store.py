@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from service.cli import format_tables
-from service.core.orbitstratify import build_orbit_stratification
+from service.core.build.orbits import build_orbit_stratification
 from service.store.errors import StoreError, StoreUnavailable
 from service.store.read import open_store
 

@@ -20,7 +20,7 @@ restrictions (an (S, n) uint16 array) and the (n - 1)-point excess table (K x K,
 (n - 1)-point stratification; every other row is a relabelling of one of those.
 
 >>> from service.core.graph.atlas import Atlas
->>> from service.core.stratify import build_stratification
+>>> from service.core.build.stratify import build_stratification
 >>> a5, a4 = Atlas(build_stratification(5)), Atlas(build_stratification(4))
 >>> bound = SubsetBound(a5, a4)
 >>> h = bound.heuristic(a5.index_of(0))

@@ -19,7 +19,7 @@ CSR rows per level. :class:`OrbitDistances` answers queries from the table.
 
 >>> from dataclasses import replace
 >>> from service.core.graph.atlas import Atlas
->>> from service.core.stratify import build_stratification
+>>> from service.core.build.stratify import build_stratification
 >>> s = build_stratification(5, compact=True)  # held per orbit: the build adds the table
 >>> table = distance_table(s)
 >>> table.shape, table.dtype, np.array_equal(table, s.distances)

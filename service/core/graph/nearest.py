@@ -14,7 +14,7 @@ member of least Hamming distance has been walked, every member at Hamming distan
 the best length found is out.
 
 >>> from service.core.graph.atlas import Atlas
->>> from service.core.stratify import build_stratification
+>>> from service.core.build.stratify import build_stratification
 >>> a = Atlas(build_stratification(5, compact=True))
 >>> members = a.members("sigma", a.state_labels("sigma")[3])
 >>> steps = nearest_path(a, 0, members, a.codes[members])

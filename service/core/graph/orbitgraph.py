@@ -165,7 +165,7 @@ class PairBound:
 
 
 class OrbitGraph:
-    """Lookups of an :class:`~service.core.orbitstratify.OrbitStratification` by relabelling."""
+    """Lookups of an :class:`~service.core.build.orbits.OrbitStratification` by relabelling."""
 
     def __init__(self, strat):
         self.s = strat

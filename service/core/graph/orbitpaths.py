@@ -25,7 +25,7 @@ found, until the next bound is no lower (branch and bound: exact).
 
 >>> from dataclasses import replace
 >>> from service.core.graph.atlas import Atlas
->>> from service.core.stratify import build_stratification
+>>> from service.core.build.stratify import build_stratification
 >>> s = build_stratification(5, compact=True)
 >>> a, searched = Atlas(s), Atlas(replace(s, distances=None))
 >>> rows = a._quotient_adjacency("cyclic", None)

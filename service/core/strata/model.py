@@ -1,6 +1,6 @@
 """The result of enumerating Conf_n(R^2): strata, certified adjacencies and states, as arrays.
 
-A :class:`Stratification` is what the build computes (``service.core.stratify``) and what the
+A :class:`Stratification` is what the build computes (``service.core.build.stratify``) and what the
 store writes and reads back, so a notebook holding one and a server reading the SQLite file see
 the same object. Everything is 0-based inside; the edges add 1 to point labels.
 """

@@ -15,7 +15,7 @@ from service.core.errors import InvalidInput
 from service.core.graph.atlas import Atlas, NoPath, NotAStratum, alignment, internal_mask
 from service.core.geometry.orientation import integer_signs
 from service.core.geometry.signs import decode, from_string, to_string, triples
-from service.core.stratify import build_stratification
+from service.core.build.stratify import build_stratification
 
 
 @pytest.fixture(scope="module")

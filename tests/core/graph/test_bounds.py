@@ -13,7 +13,7 @@ from service.core.graph.bounds import SubsetBound, excess_table, restriction_ind
 from service.core.errors import InvalidInput, NoPath
 from service.core.graph.atlas import Atlas, link_sub_atlases
 from service.core.geometry.signs import decode_many, encode_many, n_triples
-from service.core.stratify import build_stratification
+from service.core.build.stratify import build_stratification
 from service.core.strata.symmetry import act_many
 
 

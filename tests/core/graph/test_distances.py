@@ -11,7 +11,7 @@ from service.core.graph.bounds import _bfs
 from service.core.graph.distances import OrbitDistances, distance_table, orbit_sources, unpack_row
 from service.core.errors import InvalidInput, NoPath
 from service.core.graph.atlas import Atlas
-from service.core.stratify import build_stratification
+from service.core.build.stratify import build_stratification
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,7 @@ import pytest
 
 from service.core.errors import InvalidInput
 from service.core.graph.atlas import Atlas, NoPath
-from service.core.stratify import build_stratification
+from service.core.build.stratify import build_stratification
 
 
 @pytest.fixture(scope="module")

@@ -8,8 +8,8 @@ from service.core.errors import NotAStratum
 from service.core.geometry.orientation import integer_signs
 from service.core.geometry.signs import decode_many, encode_many
 from service.core.graph.orbitgraph import OrbitGraph, RestrictionBound, bfs_distances
-from service.core.orbitstratify import build_orbit_stratification
-from service.core.stratify import build_stratification
+from service.core.build.orbits import build_orbit_stratification
+from service.core.build.stratify import build_stratification
 
 
 @pytest.fixture(scope="module")

@@ -13,7 +13,7 @@ from service.core.graph.bounds import _bfs
 from service.core.errors import InvalidInput, NoPath
 from service.core.graph.atlas import Atlas
 from service.core.graph.orbitpaths import orbit_state_path
-from service.core.stratify import build_stratification
+from service.core.build.stratify import build_stratification
 
 
 @pytest.fixture(scope="module")

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from service.core.errors import InvalidInput
 from service.core.mesh.distribution import distance_matrix, distribution, mesh_signs, project
 from service.core.geometry.signs import encode, triples
-from service.core.stratify import build_stratification
+from service.core.build.stratify import build_stratification
 
 from example_meshes import MESHES  # noqa: E402  (examples/meshes of the repository)
 

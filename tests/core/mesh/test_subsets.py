@@ -79,7 +79,7 @@ def test_wilson_interval():
 def test_labels_from_the_sub_configurations_equal_the_search():
     from service.core.mesh.distribution import zone_table
     from service.core.strata.relabel import sn_label_by_sublabels
-    from service.core.stratify import build_stratification
+    from service.core.build.stratify import build_stratification
 
     labels, table = zone_table(build_stratification(6), "sn")
     rng = np.random.default_rng(11)

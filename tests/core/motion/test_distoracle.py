@@ -14,7 +14,7 @@ from service.core.motion.plan import Planner, crossing_distances
 from service.core.motion.planverify import verify_plan
 from service.core.geometry.orientation import orientation_signs
 from service.core.geometry.signs import encode
-from service.core.stratify import build_stratification
+from service.core.build.stratify import build_stratification
 
 
 @pytest.fixture(scope="module", params=[4, 5])

@@ -12,7 +12,7 @@ from service.core.errors import InvalidInput
 from service.core.perception.noise import _codes, _draw, estimate, interval, noise_factors, sample
 from service.core.geometry.orientation import orientation_signs
 from service.core.geometry.signs import encode, encode_many
-from service.core.stratify import build_stratification
+from service.core.build.stratify import build_stratification
 
 SQUARE5 = np.array([[0.0, 0.0], [4.0, 0.0], [4.0, 3.0], [0.0, 3.0], [1.0, 1.5]])
 

@@ -5,7 +5,7 @@ representatives, transported to members of their orbits, certify every flip out 
 import numpy as np
 import pytest
 
-from service.core import stratify
+from service.core.build import stratify
 from service.core.strata.model import Transported
 from service.core.geometry.orientation import integer_signs
 from service.core.geometry.signs import decode_many, encode_many, triples

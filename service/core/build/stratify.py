@@ -18,16 +18,16 @@ from typing import Callable
 
 import numpy as np
 
-from .errors import InvalidInput, WitnessError
-from .geometry.cells import grow_pool
-from .geometry.chirotope import valid_mask
-from .geometry.signs import decode_many, to_string, triples
-from .graph.distances import distance_table
-from .strata.enumerate import enumerate_strata, flip_candidates, relations_hold
-from .strata.model import Stratification, Transported
-from .strata.paper import paper_cspace, paper_reachable
-from .strata.states import compute_states, orbit_labels, sn_generators
-from .strata.witness import WitnessPool, check_strata, check_walls, find_wall, middle_point, sample_representatives
+from ..errors import InvalidInput, WitnessError
+from ..geometry.cells import grow_pool
+from ..geometry.chirotope import valid_mask
+from ..geometry.signs import decode_many, to_string, triples
+from ..graph.distances import distance_table
+from ..strata.enumerate import enumerate_strata, flip_candidates, relations_hold
+from ..strata.model import Stratification, Transported
+from ..strata.paper import paper_cspace, paper_reachable
+from ..strata.states import compute_states, orbit_labels, sn_generators
+from ..strata.witness import WitnessPool, check_strata, check_walls, find_wall, middle_point, sample_representatives
 
 __all__ = [
     "build_stratification", "certified_edges", "verify_stratification", "PAPER_TABLE1", "PAPER_TABLE2", "N_MAX", "PAPER_N_MAX", "COMPACT_N",

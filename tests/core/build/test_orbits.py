@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from service.core.errors import WitnessError
-from service.core.orbitstratify import OrbitStratification, build_orbit_stratification, verify_orbit_stratification
-from service.core.stratify import build_stratification
+from service.core.build.orbits import OrbitStratification, build_orbit_stratification, verify_orbit_stratification
+from service.core.build.stratify import build_stratification
 
 
 @pytest.fixture(scope="module")

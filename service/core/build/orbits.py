@@ -21,15 +21,15 @@ from math import comb, factorial
 
 import numpy as np
 
-from .errors import InvalidInput, WitnessError
-from .geometry.chirotope import valid_mask
-from .geometry.orientation import integer_signs
-from .geometry.signs import decode_many, encode_many, triples
-from .strata.enumerate import extend_codes, relations_hold
-from .strata.orbitflips import certify_flips
-from .strata.orbits import orbits
-from .strata.orbitwitness import grow_pools
-from .strata.relabel import sn_canonical
+from ..errors import InvalidInput, WitnessError
+from ..geometry.chirotope import valid_mask
+from ..geometry.orientation import integer_signs
+from ..geometry.signs import decode_many, encode_many, triples
+from ..strata.enumerate import extend_codes, relations_hold
+from ..strata.orbitflips import certify_flips
+from ..strata.orbits import orbits
+from ..strata.orbitwitness import grow_pools
+from ..strata.relabel import sn_canonical
 
 __all__ = ["OrbitStratification", "build_orbit_stratification", "verify_orbit_stratification", "ORBIT_ARRAYS"]
 

@@ -9,7 +9,7 @@ from service.core.strata.model import state_kinds
 from service.core.geometry.orientation import integer_signs, orientation_signs
 from service.core.geometry.signs import decode_many, encode_many, from_string, to_string, triples
 from service.core.strata.states import state_graph
-from service.core.stratify import PAPER_TABLE1, PAPER_TABLE2, build_stratification, verify_stratification
+from service.core.build.stratify import PAPER_TABLE1, PAPER_TABLE2, build_stratification, verify_stratification
 
 
 @pytest.fixture(scope="module")
