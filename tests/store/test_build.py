@@ -264,9 +264,9 @@ def test_the_core_verifier_runs_before_writing(monkeypatch, tmp_path):
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        ({"n_max": 8}, "n_max must be from 3 to 7; got 8"),
-        ({"n_max": 2}, "n_max must be from 3 to 7; got 2"),
-        ({"n_max": True}, "n_max must be an integer from 3 to 7; got True"),
+        ({"n_max": 9}, "n_max must be from 3 to 8; got 9"),
+        ({"n_max": 2}, "n_max must be from 3 to 8; got 2"),
+        ({"n_max": True}, "n_max must be an integer from 3 to 8; got True"),
         ({"mode": "fast"}, "mode must be one of exact, paper; got 'fast'"),
         ({"n_max": 7, "mode": "paper"}, "the paper's adjacency test stops at n = 6; build n_max=7 in exact mode"),
     ],

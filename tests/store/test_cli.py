@@ -23,10 +23,10 @@ def run(capsys, *argv):
 @pytest.mark.parametrize(
     "argv, message",
     [
-        (["build", "--n-max", "8"], "argument --n-max: must be from 3 to 7; got 8"),
-        (["build", "--n-max", "six"], "argument --n-max: must be an integer from 3 to 7; got 'six'"),
+        (["build", "--n-max", "9"], "argument --n-max: must be from 3 to 8; got 9"),
+        (["build", "--n-max", "six"], "argument --n-max: must be an integer from 3 to 8; got 'six'"),
         (["build", "--adjacency", "fast"], "argument --adjacency: invalid choice: 'fast' (choose from 'exact', 'paper')"),
-        (["export", "strata", "--n", "9"], "argument --n: must be from 3 to 7; got 9"),
+        (["export", "strata", "--n", "9"], "argument --n: must be from 3 to 8; got 9"),
         (["export", "strata"], "the following arguments are required: --n"),
         (["export", "faces", "--n", "4"], "argument what: invalid choice: 'faces' (choose from 'strata', 'adjacencies')"),
         (["serve", "--port", "70000"], "argument --port: must be from 0 to 65535; got 70000"),
@@ -231,7 +231,7 @@ def test_console_script_has_no_traceback(tmp_path):
     assert r.stdout == ""
     assert r.stderr == f"clothstrata: error: no store at {tmp_path / 'x'} (run `clothstrata build`)\n"
     r = subprocess.run([*exe, "build", "--n-max", "0"], capture_output=True, text=True, cwd=tmp_path)
-    assert (r.returncode, r.stderr) == (2, "clothstrata: error: argument --n-max: must be from 3 to 7; got 0\n")
+    assert (r.returncode, r.stderr) == (2, "clothstrata: error: argument --n-max: must be from 3 to 8; got 0\n")
     assert list(tmp_path.iterdir()) == []
 
 
