@@ -33,6 +33,7 @@ def test_meta_tables(client, api_store_n6):
         "max_frames": 100_000,
         "max_signs": 4_000_000,
         "max_label_work": 50_000_000,
+        "max_orbit_expanded": 200_000,
         "max_body_bytes": 16 * 1024 * 1024,
         "deadline_ms": 30_000,
     }

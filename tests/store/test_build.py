@@ -35,10 +35,10 @@ def _info(path):
 
 def test_n5_counts_and_tables(store_path_n5):
     info = _info(store_path_n5)
-    assert set(info) == set(m.REQUIRED_INFO_KEYS) | {"code_commit"}
+    assert set(info) == set(m.REQUIRED_INFO_KEYS) | {"code_commit", "orbit_counts"}
     assert info["complete"] is True
     assert info["schema_version"] == "0002"
-    assert info["parameters"] == {"n_max": 5, "n_values": [3, 4, 5], "mode": "exact"}
+    assert info["parameters"] == {"n_max": 5, "n_values": [3, 4, 5], "orbit_n_values": [], "mode": "exact"}
     assert {n: {k: c[k] for k in ("strata", "adjacencies", "degree_set")} for n, c in info["counts"].items()} == N5_COUNTS
     assert info["table1"] == N5_COUNTS
     assert info["table2"] == {"3": {"sn": 1, "sigma": 2}, "4": {"sn": 2, "sigma": 5}, "5": {"sn": 3, "sigma": 23}}
@@ -176,8 +176,8 @@ def _boom(*a, **k):
 
 
 def _raise_after_first_chunk(orig):
-    def rows(strats):
-        it = orig(strats)
+    def rows(*args):
+        it = orig(*args)
         yield next(it)
         raise RuntimeError("injected")
 
